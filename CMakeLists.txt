@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.22)
+project(sandslider VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+add_compile_options(-Wall -Wextra)
+
+option(SANDSLIDER_TESTS "Build the test suite" ON)
+
+find_package(box2d REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(GL REQUIRED IMPORTED_TARGET gl)
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
+pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+
+# Each room is one library; a file added to a room is picked up by the glob (re-run cmake).
+# A room with no .cpp yet is an interface library, so the tree builds at every stage.
+function(sandslider_room name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cpp)
+  if(srcs)
+    add_library(sandslider_${name} STATIC ${srcs})
+    set(SANDSLIDER_${name}_SCOPE PUBLIC PARENT_SCOPE)
+  else()
+    add_library(sandslider_${name} INTERFACE)
+    set(SANDSLIDER_${name}_SCOPE INTERFACE PARENT_SCOPE)
+  endif()
+endfunction()
+
+sandslider_room(physics)
+target_include_directories(sandslider_physics ${SANDSLIDER_physics_SCOPE} ${CMAKE_SOURCE_DIR})
+target_link_libraries(sandslider_physics ${SANDSLIDER_physics_SCOPE} box2d::box2d tomlplusplus::tomlplusplus
+                      nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(sandslider_physics ${SANDSLIDER_physics_SCOPE}
+  SANDSLIDER_VERSION="${PROJECT_VERSION}"
+  SANDSLIDER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+sandslider_room(render)
+target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_physics PkgConfig::PNG PkgConfig::OSMESA
+                      PkgConfig::EGL PkgConfig::GL PkgConfig::FREETYPE PkgConfig::AV)
+
+sandslider_room(bench)
+target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics)
+
+file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
+add_executable(sandslider ${APP_SOURCES})
+target_link_libraries(sandslider PRIVATE sandslider_physics sandslider_render sandslider_bench CLI11::CLI11)
+
+if(SANDSLIDER_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

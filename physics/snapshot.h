@@ -1,0 +1,48 @@
+// A frame snapshot: everything the renderer, recorder and exporters need of one instant, copied
+// out of the world so that they never touch the live state. SI units throughout.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace ss {
+
+struct SnapshotContact {
+  int32_t i = 0, j = 0;    // grain indices; j = -1 - k for slider disk k
+  double fn_N = 0.0;       // normal force magnitude (repulsive > 0)
+  double ft_N = 0.0;       // tangential force (signed, along t = n rotated +90 deg)
+  double nx = 0.0, ny = 0.0;  // unit normal from j to i
+};
+
+struct SnapshotSliderDisk {
+  double x_m = 0, y_m = 0, r_m = 0;
+  double fx_N = 0, fy_N = 0;  // force of the grains on this disk at this instant
+};
+
+struct FrameSnapshot {
+  std::string scene_name;
+  double time_s = 0.0;
+  uint64_t step = 0;
+  double drive_speed_m_s = 0.0;      // v, for the heap threshold and the slider frame
+  double heap_speed_fraction = 0.625;
+  double pressure_Pa = 0.0;
+  double mean_diameter_m = 0.5e-3;
+
+  // grains (mobile and fixed floor grains)
+  std::vector<double> x_m, y_m, r_m, vx_m_s, vy_m_s, omega_rad_s;
+  std::vector<uint8_t> fixed;        // 1 = floor grain (never moves)
+  std::vector<uint8_t> active;       // 1 = integrated this step (inside the window)
+
+  std::vector<SnapshotContact> contacts;
+
+  // slider (empty disks = no slider)
+  bool has_slider = false;
+  double slider_x_m = 0, slider_y_m = 0, slider_theta_rad = 0;  // plate middle and pitch
+  double slider_vx_m_s = 0, slider_vy_m_s = 0, slider_omega_rad_s = 0;
+  std::vector<SnapshotSliderDisk> slider_disks;
+
+  size_t grain_count() const { return x_m.size(); }
+};
+
+}  // namespace ss
