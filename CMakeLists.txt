@@ -54,7 +54,17 @@ target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_phys
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(sandslider ${APP_SOURCES})
-target_link_libraries(sandslider PRIVATE sandslider_physics sandslider_render sandslider_bench CLI11::CLI11)
+# Contact laws register themselves from their own files: link the physics archive whole so
+# that no law is dropped by the linker.
+function(sandslider_link_physics_whole target)
+  target_link_libraries(${target} PRIVATE sandslider_physics)
+  if(TARGET sandslider_physics AND NOT SANDSLIDER_physics_SCOPE STREQUAL "INTERFACE")
+    target_link_options(${target} PRIVATE
+      "LINKER:--whole-archive,$<TARGET_FILE:sandslider_physics>,--no-whole-archive")
+  endif()
+endfunction()
+target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11)
+sandslider_link_physics_whole(sandslider)
 
 if(SANDSLIDER_TESTS)
   enable_testing()

@@ -1,3 +1,21 @@
 // sandslider: the command-line front end. Subcommands live in app/cmd_*.cpp.
-#include <cstdio>
-int main() { std::puts("sandslider " SANDSLIDER_VERSION); return 0; }
+#include <iostream>
+
+#include "app/commands.h"
+#include "app/common.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"sandslider " SANDSLIDER_VERSION
+               " - a rigid slider dragged over a 2D bed of grains (DEM), its ripples measured and rendered.\n"
+               "Scenes are TOML files (assets/scenes/); every key is listed by `sandslider keys`."};
+  app.set_version_flag("--version", std::string("sandslider ") + SANDSLIDER_VERSION);
+  app.require_subcommand(1);
+  ss::app::add_bed_command(app);
+  ss::app::add_keys_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return 0;
+}

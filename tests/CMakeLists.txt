@@ -6,7 +6,8 @@ foreach(room physics render app)
   file(GLOB ROOM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
   if(ROOM_TESTS)
     add_executable(test_${room} ${ROOM_TESTS})
-    target_link_libraries(test_${room} PRIVATE sandslider_physics sandslider_render GTest::gtest GTest::gtest_main)
+    target_link_libraries(test_${room} PRIVATE sandslider_render GTest::gtest GTest::gtest_main)
+    sandslider_link_physics_whole(test_${room})
     target_compile_definitions(test_${room} PRIVATE
       SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>"
       SANDSLIDER_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -1,0 +1,11 @@
+// Each subcommand registers itself on the CLI11 app; its options and work live in app/cmd_*.cpp.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace ss::app {
+
+void add_bed_command(CLI::App& app);
+void add_keys_command(CLI::App& app);
+
+}  // namespace ss::app

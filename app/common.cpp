@@ -1,0 +1,97 @@
+#include "app/common.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+
+namespace ss::app {
+
+Progress::Progress(std::string label, bool quiet)
+    : label_(std::move(label)), quiet_(quiet), start_(std::chrono::steady_clock::now()), last_(start_) {}
+
+static std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+void Progress::update(double fraction, const std::string& status) {
+  if (quiet_) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  if (elapsed < 2.0 || std::chrono::duration<double>(now - last_).count() < 1.0) return;
+  last_ = now;
+  std::string line = label_ + ": ";
+  if (fraction >= 0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%5.1f%% | ", 100.0 * fraction);
+    line += buf;
+  }
+  line += status + " | elapsed " + hms(elapsed);
+  if (fraction > 0.01) line += " | ETA " + hms(elapsed * (1.0 - fraction) / fraction);
+  std::cerr << line << std::endl;
+  printed_ = true;
+}
+
+void Progress::done(const std::string& status) {
+  if (quiet_) return;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  std::cerr << label_ << ": " << status << " (" << hms(elapsed) << ")" << std::endl;
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
+  size_t off = 0;
+  while (off < text.size()) {
+    const ssize_t k = ::write(fd, text.data() + off, text.size() - off);
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+    }
+    off += static_cast<size_t>(k);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": rename failed: " + std::strerror(err));
+  }
+}
+
+void make_out_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw std::runtime_error(dir + ": the output folder is an existing file");
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create the output folder: " + ec.message());
+}
+
+void fail(Exit code, const std::string& message) {
+  std::cerr << "sandslider: error: " << message << std::endl;
+  std::exit(code);
+}
+
+}  // namespace ss::app

@@ -1,0 +1,42 @@
+// Shared pieces of the subcommands: progress on stderr, atomic text output, error exits.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "physics/bed.h"
+
+namespace ss::app {
+
+// Exit codes: 0 ok, 1 usage (CLI11), 2 bad input (scene, files), 3 simulation stopped (blow-up,
+// not settled), 4 output could not be written.
+enum Exit { kOk = 0, kUsage = 1, kBadInput = 2, kSimulation = 3, kOutput = 4 };
+
+// Prints "label: 42% | status | 1.2e7 grain-steps/s | ETA 0:12" at most once a second on stderr,
+// only when the work lasts longer than two seconds (short jobs stay quiet).
+class Progress {
+ public:
+  explicit Progress(std::string label, bool quiet = false);
+  void update(double fraction, const std::string& status);
+  void done(const std::string& status);
+  ProgressFn fn() {
+    return [this](double f, const std::string& s) { update(f, s); };
+  }
+
+ private:
+  std::string label_;
+  bool quiet_, printed_ = false;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+// Writes text to path atomically (path.tmp, fsync, rename). Throws std::runtime_error naming the
+// path and the system's reason (e.g. "No space left on device").
+void write_text_atomic(const std::string& path, const std::string& text);
+// Creates the output folder (and parents); a clear error if it is a file.
+void make_out_dir(const std::string& dir);
+
+[[noreturn]] void fail(Exit code, const std::string& message);
+
+}  // namespace ss::app

@@ -1,0 +1,72 @@
+// Neighbours: a uniform cell list with a skin feeding a half Verlet list (pair i<j stored once,
+// in row i, sorted by j) that also holds each pair's tangential history. The list is rebuilt
+// when an active grain has moved more than skin/2 since the last build, or when the active
+// region has moved by more than skin/2; histories are merged across rebuilds, and those of pairs
+// that leave the list while touching (both grains frozen) are kept aside until they come back.
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "physics/contact_law.h"
+#include "physics/grains.h"
+
+namespace ss {
+
+// The region whose mobile grains are integrated. xlo > xhi means "everything".
+struct ActiveRegion {
+  double xlo = 1.0, xhi = 0.0;
+  bool all() const { return xlo > xhi; }
+};
+
+class NeighborList {
+ public:
+  // skin: extra distance beyond contact [m]; r_max: largest grain radius present.
+  void configure(double skin_m, double r_max_m);
+
+  // Rebuilds from the current positions if needed (or if force). Returns true if rebuilt.
+  bool update(GrainState& g, const ActiveRegion& region, bool force = false);
+  // Rebuilds from the positions at the last build (x_ref): used after loading a saved state, so
+  // that the continued run uses exactly the list the uninterrupted one had.
+  void rebuild_from_reference(GrainState& g, const ActiveRegion& region);
+
+  // rows: start[i]..start[i+1] in j/hist, for every grain index i
+  std::vector<uint32_t> start;
+  std::vector<uint32_t> j;
+  std::vector<PairHistory> hist;
+  std::vector<uint32_t> rows;      // grains with a non-empty row, ascending
+
+  // Every pair history with touching = 1 (list and aside), for saving.
+  struct SavedPair {
+    uint32_t i, j;
+    PairHistory h;
+  };
+  std::vector<SavedPair> touching_pairs() const;
+  // Replaces all histories (after load); the next rebuild places them in the list.
+  void set_histories(const std::vector<SavedPair>& pairs);
+
+  // reference positions of the last build (for the displacement check, and saved in beds)
+  std::vector<double> x_ref, y_ref;
+  ActiveRegion built_region;
+  uint64_t builds = 0;
+  double skin() const { return skin_; }
+
+  // grains candidate for contact with anything this build (active or within reach of active)
+  std::vector<uint32_t> candidates;
+
+ private:
+  void build(GrainState& g, const ActiveRegion& region, const double* xs, const double* ys);
+  bool needs_rebuild(const GrainState& g, const ActiveRegion& region) const;
+  static uint64_t key(uint32_t i, uint32_t j) { return (uint64_t(i) << 32) | j; }
+
+  double skin_ = 0.0;
+  double r_max_ = 0.0;
+  std::unordered_map<uint64_t, PairHistory> aside_;
+  // scratch
+  std::vector<int32_t> cell_head_, cell_next_;
+  std::vector<uint32_t> new_start_, new_j_;
+  std::vector<PairHistory> new_hist_;
+};
+
+}  // namespace ss

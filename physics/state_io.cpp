@@ -1,0 +1,290 @@
+#include "physics/state_io.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "physics/world.h"
+
+namespace ss {
+
+namespace {
+
+const char kMagic[16] = {'S', 'A', 'N', 'D', 'S', 'L', 'I', 'D', 'E', 'R', '-', 'S', 'T', 'A', 'T', 'E'};
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+uint32_t tag_of(const char* t) {
+  uint32_t v;
+  std::memcpy(&v, t, 4);
+  return v;
+}
+
+// A wall history entry as stored (plain data, so that it can be copied byte for byte).
+struct WallEntry {
+  uint32_t i = 0, pad = 0;
+  PairHistory h;
+};
+
+struct Writer {
+  std::string buf;
+  template <class T>
+  void put(const T& v) {
+    buf.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  template <class T>
+  void put_vec(const std::vector<T>& v) {
+    put<uint64_t>(v.size());
+    buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+};
+
+struct Reader {
+  const std::string& buf;
+  size_t pos = 0;
+  const std::string& file;
+  std::string section;
+  size_t base = 0;
+  [[noreturn]] void fail(const std::string& what) const {
+    throw StateFileError(file + ": " + what + " in section " + section + " at byte " + std::to_string(base + pos));
+  }
+  template <class T>
+  T get() {
+    if (pos + sizeof(T) > buf.size()) fail("unexpected end of data");
+    T v;
+    std::memcpy(&v, buf.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  template <class T>
+  std::vector<T> get_vec(size_t expect) {
+    const uint64_t n = get<uint64_t>();
+    if (n != expect) fail("array length " + std::to_string(n) + " where " + std::to_string(expect) + " was expected");
+    if (pos + n * sizeof(T) > buf.size()) fail("unexpected end of data");
+    std::vector<T> v(n);
+    std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+    return v;
+  }
+};
+
+void write_all(int fd, const std::string& data, const std::string& path) {
+  size_t off = 0;
+  while (off < data.size()) {
+    const ssize_t k = ::write(fd, data.data() + off, data.size() - off);
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      throw StateFileError(path + ": write failed: " + std::strerror(errno));
+    }
+    off += static_cast<size_t>(k);
+  }
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw StateFileError(path + ": cannot open state file: " + std::strerror(errno));
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+nlohmann::json parse_header(const std::string& buf, const std::string& path, size_t& pos) {
+  if (buf.size() < 24 || std::memcmp(buf.data(), kMagic, 16) != 0)
+    throw StateFileError(path + ": not a sandslider state file (bad magic)");
+  uint32_t version, hlen;
+  std::memcpy(&version, buf.data() + 16, 4);
+  std::memcpy(&hlen, buf.data() + 20, 4);
+  if (version != kStateFormatVersion)
+    throw StateFileError(path + ": state file format version " + std::to_string(version) + ", this sandslider reads version " +
+                         std::to_string(kStateFormatVersion) + " (re-create the bed)");
+  if (24 + static_cast<size_t>(hlen) > buf.size()) throw StateFileError(path + ": truncated header");
+  pos = 24 + hlen;
+  try {
+    return nlohmann::json::parse(buf.substr(24, hlen));
+  } catch (const std::exception& e) {
+    throw StateFileError(path + ": corrupted header: " + e.what());
+  }
+}
+
+}  // namespace
+
+void save_state(const World& w, const std::string& path, const nlohmann::json& header) {
+  const GrainState& g = w.grains;
+  std::string out(kMagic, 16);
+  const std::string hjson = header.dump();
+  Writer hw;
+  hw.put<uint32_t>(kStateFormatVersion);
+  hw.put<uint32_t>(static_cast<uint32_t>(hjson.size()));
+  out += hw.buf + hjson;
+  auto section = [&](const char* tag, const std::string& payload) {
+    Writer s;
+    s.put<uint32_t>(tag_of(tag));
+    s.put<uint64_t>(payload.size());
+    out += s.buf;
+    out += payload;
+    Writer c;
+    c.put<uint64_t>(fnv1a(payload));
+    out += c.buf;
+  };
+  {
+    Writer s;
+    s.put<uint64_t>(g.size());
+    for (auto* v : {&g.x, &g.y, &g.vx, &g.vy, &g.w, &g.fx, &g.fy, &g.tq, &g.r, &g.m, &g.inv_m, &g.inv_I}) s.put_vec(*v);
+    s.put_vec(g.fixed);
+    section("GRNS", s.buf);
+  }
+  {
+    Writer s;
+    s.put_vec(w.neighbors.x_ref);
+    s.put_vec(w.neighbors.y_ref);
+    s.put_vec(g.active);
+    s.put<double>(w.region.xlo);
+    s.put<double>(w.region.xhi);
+    section("NREF", s.buf);
+  }
+  {
+    Writer s;
+    const auto pairs = w.neighbors.touching_pairs();
+    s.put_vec(pairs);
+    section("HIST", s.buf);
+  }
+  {
+    Writer s;
+    for (int side = 0; side < 2; ++side) {
+      std::vector<WallEntry> v;
+      for (const auto& [i, h] : w.wall_hist[side]) v.push_back({i, 0, h});
+      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.i < b.i; });
+      s.put_vec(v);
+    }
+    section("WALL", s.buf);
+  }
+  {
+    Writer s;
+    s.put<double>(g.time_s);
+    s.put<uint64_t>(g.step);
+    section("TIME", s.buf);
+  }
+  section("END ", "");
+
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw StateFileError(path + ": cannot create: " + std::strerror(errno));
+  try {
+    write_all(fd, out, path);
+    if (::fsync(fd) != 0) throw StateFileError(path + ": fsync failed: " + std::strerror(errno));
+  } catch (...) {
+    ::close(fd);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (::close(fd) != 0) {
+    std::remove(tmp.c_str());
+    throw StateFileError(path + ": close failed: " + std::strerror(errno));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw StateFileError(path + ": rename failed: " + std::strerror(errno));
+  }
+}
+
+nlohmann::json read_state_header(const std::string& path) {
+  const std::string buf = read_file(path);
+  size_t pos = 0;
+  return parse_header(buf, path, pos);
+}
+
+nlohmann::json load_state(World& w, const std::string& path) {
+  const std::string buf = read_file(path);
+  size_t pos = 0;
+  nlohmann::json header = parse_header(buf, path, pos);
+  GrainState g;
+  std::vector<NeighborList::SavedPair> pairs;
+  std::vector<double> xr, yr;
+  std::vector<uint8_t> active;
+  double rxlo = 1, rxhi = 0;
+  std::vector<WallEntry> wall[2];
+  bool seen_end = false;
+  size_t n = 0;
+  while (!seen_end) {
+    if (pos + 12 > buf.size())
+      throw StateFileError(path + ": truncated: the file ends at byte " + std::to_string(buf.size()) +
+                           " before its END section");
+    uint32_t tag;
+    uint64_t len;
+    std::memcpy(&tag, buf.data() + pos, 4);
+    std::memcpy(&len, buf.data() + pos + 4, 8);
+    const std::string tname(reinterpret_cast<const char*>(&tag), 4);
+    if (pos + 12 + len + 8 > buf.size())
+      throw StateFileError(path + ": truncated in section " + tname + " (needs " + std::to_string(pos + 20 + len) +
+                           " bytes, file has " + std::to_string(buf.size()) + ")");
+    const std::string payload = buf.substr(pos + 12, len);
+    uint64_t sum;
+    std::memcpy(&sum, buf.data() + pos + 12 + len, 8);
+    if (sum != fnv1a(payload))
+      throw StateFileError(path + ": corrupted: checksum mismatch in section " + tname + " at byte " + std::to_string(pos));
+    Reader r{payload, 0, path, tname, pos + 12};
+    if (tname == "GRNS") {
+      n = r.get<uint64_t>();
+      for (auto* v : {&g.x, &g.y, &g.vx, &g.vy, &g.w, &g.fx, &g.fy, &g.tq, &g.r, &g.m, &g.inv_m, &g.inv_I})
+        *v = r.get_vec<double>(n);
+      g.fixed = r.get_vec<uint8_t>(n);
+    } else if (tname == "NREF") {
+      xr = r.get_vec<double>(n);
+      yr = r.get_vec<double>(n);
+      active = r.get_vec<uint8_t>(n);
+      rxlo = r.get<double>();
+      rxhi = r.get<double>();
+    } else if (tname == "HIST") {
+      const uint64_t k = r.get<uint64_t>();
+      r.pos -= sizeof(uint64_t);
+      pairs = r.get_vec<NeighborList::SavedPair>(k);
+      for (const auto& p : pairs)
+        if (p.i >= n || p.j >= n) r.fail("pair history names grain " + std::to_string(std::max(p.i, p.j)));
+    } else if (tname == "WALL") {
+      for (int side = 0; side < 2; ++side) {
+        const uint64_t k = r.get<uint64_t>();
+        r.pos -= sizeof(uint64_t);
+        wall[side] = r.get_vec<WallEntry>(k);
+      }
+    } else if (tname == "TIME") {
+      g.time_s = r.get<double>();
+      g.step = r.get<uint64_t>();
+    } else if (tname == "END ") {
+      seen_end = true;
+    } else {
+      throw StateFileError(path + ": unknown section \"" + tname + "\" at byte " + std::to_string(pos));
+    }
+    pos += 12 + len + 8;
+  }
+  if (n == 0 || xr.size() != n) throw StateFileError(path + ": missing grain or reference section");
+  g.active = active;
+  w.grains = std::move(g);
+  w.neighbors.set_histories(pairs);
+  w.neighbors.x_ref = std::move(xr);
+  w.neighbors.y_ref = std::move(yr);
+  w.region = ActiveRegion{rxlo, rxhi};
+  for (int side = 0; side < 2; ++side) {
+    w.wall_hist[side].clear();
+    for (const auto& e : wall[side]) w.wall_hist[side][e.i] = e.h;
+  }
+  // Exact continuation: rebuild the list the saved run had, keep the saved forces.
+  std::vector<double> fx = w.grains.fx, fy = w.grains.fy, tq = w.grains.tq;
+  w.neighbors.rebuild_from_reference(w.grains, w.region);
+  w.grains.fx = std::move(fx);
+  w.grains.fy = std::move(fy);
+  w.grains.tq = std::move(tq);
+  return header;
+}
+
+}  // namespace ss

@@ -1,0 +1,36 @@
+// The versioned binary state file (beds and checkpoints): everything needed to continue a run
+// exactly — grain state, forces of the current step, reference positions of the neighbour list,
+// every tangential history, wall histories, time and step. Layout (little-endian):
+//
+//   magic "SANDSLIDER-STATE" (16 bytes) | u32 format version | u32 header length | header JSON
+//   then sections: u32 tag | u64 payload bytes | payload | u64 FNV-1a of the payload
+//
+// Sections: "GRNS" grain arrays, "NREF" reference positions + active flags + region,
+// "HIST" pair histories, "WALL" wall histories, "TIME" time and step, "END " (empty).
+// A truncated or corrupted file is reported with the file, the section and the byte offset.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace ss {
+
+class World;
+
+constexpr uint32_t kStateFormatVersion = 1;
+
+struct StateFileError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Writes atomically (path.tmp, fsync, rename). Throws StateFileError (with errno text) on failure.
+void save_state(const World& w, const std::string& path, const nlohmann::json& header);
+// Loads into a world built from the same scene; returns the header. The world is ready to step:
+// the neighbour list is the saved run's (rebuilt from its reference positions) and the forces are
+// the saved ones, so the continuation is bitwise identical. Do not call init() after it.
+nlohmann::json load_state(World& w, const std::string& path);
+// Reads only the header (for cache checks and `bed.json`).
+nlohmann::json read_state_header(const std::string& path);
+
+}  // namespace ss

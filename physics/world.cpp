@@ -1,0 +1,181 @@
+#include "physics/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace ss {
+
+World::World(const Scene& scene) : scene_(scene) {
+  const auto& gp = scene_.grains;
+  grain_law_ = make_contact_law(scene_.contact, scene_.contact.friction);
+  const double r_min = 0.5 * (1.0 - gp.polydispersity) * gp.diameter_m;
+  r_max_ = std::max(0.5 * (1.0 + gp.polydispersity) * gp.diameter_m,
+                    0.5 * scene_.bed.floor_diameter_ratio * gp.diameter_m);
+  if (scene_.slider.enabled)
+    r_max_ = std::max(r_max_, 0.5 * scene_.slider.disk_diameter_ratio * gp.diameter_m);
+  // The stiffest pair is two of the smallest grains (m_eff = m_min / 2).
+  const double m_min = areal_density() * M_PI * r_min * r_min;
+  tc_min_ = collision_time(scene_.contact, 0.5 * m_min);
+  dt_ = scene_.run.dt_over_tc * tc_min_;
+  neighbors.configure(0.1 * gp.diameter_m, r_max_);
+  wall_xlo = 0.0;
+  wall_xhi = scene_.bed.length_m;
+}
+
+void World::init(bool from_reference) {
+  if (from_reference)
+    neighbors.rebuild_from_reference(grains, region);
+  else
+    neighbors.update(grains, region, true);
+  for (auto& t : tools) t->on_rebuild(*this);
+  compute_forces(0.0);
+}
+
+void World::compute_forces(double law_dt) {
+  GrainState& g = grains;
+  for (uint32_t i : g.active_list) {
+    g.fx[i] = 0.0;
+    g.fy[i] = -gravity_ * g.m[i];
+    g.tq[i] = 0.0;
+  }
+  last_stats = ForceStats{};
+  grain_law_->pair_forces(g, neighbors, law_dt, last_stats);
+  if (walls) wall_forces(law_dt);
+  for (auto& t : tools) t->forces(*this, law_dt);
+}
+
+void World::wall_forces(double law_dt) {
+  GrainState& g = grains;
+  for (int side = 0; side < 2; ++side) {
+    const double xw = side == 0 ? wall_xlo : wall_xhi;
+    auto& hist = wall_hist[side];
+    for (uint32_t i : g.active_list) {
+      const double dx = g.x[i] - xw;
+      if (std::fabs(dx) >= g.r[i]) continue;
+      PairHistory& h = hist[i];
+      PairInput in{dx, 0.0, dx * dx, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, g.m[i]};
+      const PairForce f = grain_law_->pair(in, h, law_dt);
+      g.fx[i] += f.fx;
+      g.fy[i] += f.fy;
+      g.tq[i] -= g.r[i] * f.tor;
+    }
+    // histories of grains that left the wall were ended by pair(); drop them
+    for (auto it = hist.begin(); it != hist.end();) {
+      const uint32_t i = it->first;
+      if (std::fabs(g.x[i] - xw) >= g.r[i]) it = hist.erase(it);
+      else ++it;
+    }
+  }
+}
+
+void World::step() {
+  GrainState& g = grains;
+  const double h = 0.5 * dt_;
+  // 1. half kick + drift
+  for (uint32_t i : g.active_list) {
+    g.vx[i] += h * g.fx[i] * g.inv_m[i];
+    g.vy[i] += h * g.fy[i] * g.inv_m[i];
+    g.w[i] += h * g.tq[i] * g.inv_I[i];
+    g.x[i] += dt_ * g.vx[i];
+    g.y[i] += dt_ * g.vy[i];
+  }
+  for (auto& t : tools) t->first_half(*this, dt_);
+  // 2. neighbours
+  bool tool_rebuild = false;
+  for (auto& t : tools) tool_rebuild = tool_rebuild || t->needs_rebuild(*this);
+  if (neighbors.update(g, region, tool_rebuild))
+    for (auto& t : tools) t->on_rebuild(*this);
+  // 3. forces
+  compute_forces(dt_);
+  // 4. half kick
+  for (uint32_t i : g.active_list) {
+    g.vx[i] += h * g.fx[i] * g.inv_m[i];
+    g.vy[i] += h * g.fy[i] * g.inv_m[i];
+    g.w[i] += h * g.tq[i] * g.inv_I[i];
+  }
+  for (auto& t : tools) t->second_half(*this, dt_);
+  g.time_s += dt_;
+  ++g.step;
+  // 5. health
+  if ((g.step & 15) == 0 || last_stats.max_overlap_m > scene_.run.max_overlap_fraction * scene_.grains.diameter_m) {
+    check_health();
+    if (g.step % kBackupInterval == 0) keep_last_good();
+  }
+}
+
+void World::keep_last_good() {
+  backup_.grains = grains;
+  backup_.neighbors = neighbors;
+  backup_.region = region;
+  backup_.wall_hist[0] = wall_hist[0];
+  backup_.wall_hist[1] = wall_hist[1];
+  backup_.valid = true;
+}
+
+bool World::restore_last_good() {
+  if (!backup_.valid) return false;
+  std::swap(grains, backup_.grains);
+  std::swap(neighbors, backup_.neighbors);
+  std::swap(region, backup_.region);
+  std::swap(wall_hist[0], backup_.wall_hist[0]);
+  std::swap(wall_hist[1], backup_.wall_hist[1]);
+  backup_.valid = false;
+  return true;
+}
+
+void World::check_health() const {
+  const GrainState& g = grains;
+  const double d = scene_.grains.diameter_m;
+  if (last_stats.max_overlap_m > scene_.run.max_overlap_fraction * d) {
+    std::ostringstream os;
+    os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grains " << last_stats.max_i << " and "
+       << last_stats.max_j << " overlap by " << last_stats.max_overlap_m / d << " d (limit run.max_overlap_fraction = "
+       << scene_.run.max_overlap_fraction << "); grain " << last_stats.max_i << " at (" << g.x[last_stats.max_i] * 1e3
+       << ", " << g.y[last_stats.max_i] * 1e3 << ") mm moving at (" << g.vx[last_stats.max_i] * 1e3 << ", "
+       << g.vy[last_stats.max_i] * 1e3 << ") mm/s; reduce run.dt_over_tc or the loads";
+    throw SimulationError(os.str());
+  }
+  for (uint32_t i : g.active_list) {
+    if (!std::isfinite(g.x[i]) || !std::isfinite(g.y[i]) || !std::isfinite(g.vx[i]) || !std::isfinite(g.vy[i]) ||
+        !std::isfinite(g.w[i])) {
+      std::ostringstream os;
+      os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grain " << i << " has a non-finite state x = "
+         << g.x[i] << " y = " << g.y[i] << " vx = " << g.vx[i] << " vy = " << g.vy[i] << " w = " << g.w[i];
+      throw SimulationError(os.str());
+    }
+  }
+}
+
+EnergyBudget World::energy() const {
+  const GrainState& g = grains;
+  EnergyBudget e;
+  for (size_t i = 0; i < g.size(); ++i) {
+    if (g.fixed[i]) continue;
+    e.kinetic_J += 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i]);
+    e.rotational_J += g.inv_I[i] > 0 ? 0.5 * g.w[i] * g.w[i] / g.inv_I[i] : 0.0;
+    e.gravitational_J += g.m[i] * gravity_ * g.y[i];
+  }
+  const double kn = scene_.contact.kn_N_per_m;
+  const double kt = scene_.contact.kt_over_kn * kn;
+  const auto& nl = neighbors;
+  for (uint32_t i : nl.rows)
+    for (uint32_t k = nl.start[i]; k < nl.start[i + 1]; ++k) {
+      const uint32_t j = nl.j[k];
+      const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j];
+      const double ov = g.r[i] + g.r[j] - std::sqrt(dx * dx + dy * dy);
+      if (ov > 0) e.elastic_J += 0.5 * kn * ov * ov;
+      const auto& h = nl.hist[k];
+      if (h.touching) e.elastic_J += 0.5 * kt * (h.sx * h.sx + h.sy * h.sy);
+    }
+  return e;
+}
+
+double World::max_speed_m_s() const {
+  double v2 = 0.0;
+  for (uint32_t i : grains.active_list)
+    v2 = std::max(v2, grains.vx[i] * grains.vx[i] + grains.vy[i] * grains.vy[i]);
+  return std::sqrt(v2);
+}
+
+}  // namespace ss
