@@ -11,9 +11,13 @@
 namespace ss {
 
 // One clear message naming the file, the key and the value.
+// what() is one line: "FILE: [section] key = value: message" when key ("section.key") is given,
+// "FILE: message" otherwise, and "FILE:LINE:COLUMN: message" from the location constructor.
 struct SceneError : std::runtime_error {
   std::string file, key, value;
+  int line = 0, column = 0;              // 1-based source position when known (syntax errors)
   SceneError(std::string file_, std::string key_, std::string value_, const std::string& what);
+  SceneError(std::string file_, int line_, int column_, const std::string& what);
 };
 
 struct GrainParams {
@@ -123,6 +127,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 // The documented key table: section.key, unit, default (in file units), description.
 struct SceneKeyDoc {
   std::string key, unit, default_value, description;
+  std::string valid;                     // accepted values, e.g. "> 0", "[0, 1)", "free | fixed"
 };
 std::vector<SceneKeyDoc> scene_key_docs();
 
