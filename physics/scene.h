@@ -127,7 +127,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 // The documented key table: section.key, unit, default (in file units), description.
 struct SceneKeyDoc {
   std::string key, unit, default_value, description;
-  std::string valid;                     // accepted values, e.g. "> 0", "[0, 1)", "free | fixed"
+  std::string valid;                     // accepted values, e.g. "> 0", "[0, 1)", "one of \"free\", ..."
 };
 std::vector<SceneKeyDoc> scene_key_docs();
 
