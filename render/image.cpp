@@ -1,0 +1,233 @@
+#include "render/image.h"
+
+#include <fcntl.h>
+#include <png.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+
+namespace ss {
+
+Image::Image(int w, int h, Rgba fill) : width(w), height(h), rgba(static_cast<size_t>(w) * h * 4) {
+  for (size_t i = 0; i < rgba.size(); i += 4) {
+    rgba[i] = fill.r; rgba[i + 1] = fill.g; rgba[i + 2] = fill.b; rgba[i + 3] = fill.a;
+  }
+}
+
+std::string Image::text_value(const std::string& key) const {
+  for (const auto& [k, v] : text)
+    if (k == key) return v;
+  return {};
+}
+
+void Image::set_text(const std::string& key, const std::string& value) {
+  for (auto& [k, v] : text)
+    if (k == key) { v = value; return; }
+  text.emplace_back(key, value);
+}
+
+namespace {
+
+struct PngErr {
+  std::string message;
+};
+
+void png_error_fn(png_structp png, png_const_charp msg) {
+  auto* e = static_cast<PngErr*>(png_get_error_ptr(png));
+  if (e) e->message = msg ? msg : "libpng error";
+  png_longjmp(png, 1);
+}
+void png_warning_fn(png_structp, png_const_charp) {}
+
+void png_mem_write(png_structp png, png_bytep data, png_size_t len) {
+  auto* out = static_cast<std::vector<uint8_t>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + len);
+}
+void png_mem_flush(png_structp) {}
+
+std::string sys_error(int err) { return std::strerror(err); }
+
+}  // namespace
+
+namespace {
+
+// The libpng calls live in functions whose only locals are plain values, so that longjmp from
+// libpng's error handler skips no destructor (and -Wclobbered has nothing to warn about).
+bool encode_core(png_structp png, png_infop info, const Image* img, bool opaque, int level,
+                 std::vector<uint8_t>* out, std::vector<png_text>* texts, std::vector<uint8_t>* row) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_set_write_fn(png, out, png_mem_write, png_mem_flush);
+  png_set_IHDR(png, info, img->width, img->height, 8, opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_compression_level(png, level);
+  // One cheap filter at fast levels: SUB costs little and helps zlib on smooth images; the
+  // adaptive choice over all five filters costs about twice the encoding time.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, level <= 3 ? PNG_FILTER_SUB : PNG_ALL_FILTERS);
+  if (!texts->empty()) png_set_text(png, info, texts->data(), static_cast<int>(texts->size()));
+  png_write_info(png, info);
+  for (int y = 0; y < img->height; ++y) {
+    const uint8_t* src = &img->rgba[static_cast<size_t>(y) * img->width * 4];
+    if (opaque) {
+      uint8_t* d = row->data();
+      for (int x = 0; x < img->width; ++x) {
+        d[3 * x] = src[4 * x]; d[3 * x + 1] = src[4 * x + 1]; d[3 * x + 2] = src[4 * x + 2];
+      }
+      png_write_row(png, d);
+    } else {
+      png_write_row(png, const_cast<uint8_t*>(src));
+    }
+  }
+  png_write_end(png, nullptr);
+  return true;
+}
+
+}  // namespace
+
+std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt) {
+  if (img.width <= 0 || img.height <= 0 ||
+      img.rgba.size() != static_cast<size_t>(img.width) * img.height * 4)
+    throw ImageIoError("cannot encode PNG: image is empty or its buffer has the wrong size");
+  bool opaque = opt.drop_alpha;
+  if (opaque)
+    for (size_t i = 3; i < img.rgba.size(); i += 4)
+      if (img.rgba[i] != 255) { opaque = false; break; }
+  std::vector<uint8_t> out;
+  out.reserve(img.rgba.size() / 4);
+  std::vector<uint8_t> row(opaque ? static_cast<size_t>(img.width) * 3 : 0);
+  std::vector<png_text> texts(img.text.size());
+  for (size_t i = 0; i < img.text.size(); ++i) {
+    texts[i].compression = PNG_TEXT_COMPRESSION_NONE;
+    texts[i].key = const_cast<char*>(img.text[i].first.c_str());
+    texts[i].text = const_cast<char*>(img.text[i].second.c_str());
+    texts[i].text_length = img.text[i].second.size();
+  }
+  PngErr err;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  if (!png) throw ImageIoError("cannot encode PNG: png_create_write_struct failed");
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    throw ImageIoError("cannot encode PNG: png_create_info_struct failed");
+  }
+  const bool ok = encode_core(png, info, &img, opaque, opt.zlib_level, &out, &texts, &row);
+  png_destroy_write_struct(&png, &info);
+  if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
+  return out;
+}
+
+void write_png(const std::string& path, const Image& img, const PngWriteOptions& opt) {
+  auto fail = [&](const std::string& what, int e) -> void {
+    throw ImageIoError("cannot write PNG '" + path + "': " + what + " (" + sys_error(e) + ")");
+  };
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = encode_png(img, opt);
+  } catch (const ImageIoError& e) {
+    throw ImageIoError("cannot write PNG '" + path + "': " + e.what());
+  }
+  const std::string tmp = path + ".tmp";
+  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot create '" + tmp + "'", errno);
+  size_t done = 0;
+  while (done < bytes.size()) {
+    ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      int e = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      fail("write to '" + tmp + "' failed after " + std::to_string(done) + " of " +
+               std::to_string(bytes.size()) + " bytes",
+           e);
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    int e = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    fail("fsync of '" + tmp + "' failed", e);
+  }
+  if (::close(fd) != 0) {
+    int e = errno;
+    ::unlink(tmp.c_str());
+    fail("close of '" + tmp + "' failed", e);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    int e = errno;
+    ::unlink(tmp.c_str());
+    fail("rename of '" + tmp + "' failed", e);
+  }
+  // Make the rename durable; a failure here does not lose the file, so it is not an error.
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string dir = parent.empty() ? std::string(".") : parent.string();
+  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    (void)::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+namespace {
+
+bool read_core(png_structp png, png_infop info, FILE* f, Image* img, std::vector<png_bytep>* rows) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_init_io(png, f);
+  png_set_sig_bytes(png, 8);
+  png_read_info(png, info);
+  const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  const int ct = png_get_color_type(png, info), bd = png_get_bit_depth(png, info);
+  if (bd == 16) png_set_strip_16(png);
+  if (ct == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if (ct == PNG_COLOR_TYPE_GRAY && bd < 8) png_set_expand_gray_1_2_4_to_8(png);
+  const bool trns = png_get_valid(png, info, PNG_INFO_tRNS) != 0;
+  if (trns) png_set_tRNS_to_alpha(png);
+  if (ct == PNG_COLOR_TYPE_GRAY || ct == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+  if (!(ct & PNG_COLOR_MASK_ALPHA) && !trns) png_set_filler(png, 0xFF, PNG_FILLER_AFTER);
+  png_read_update_info(png, info);
+  if (w > 65536 || h > 65536) png_error(png, "image too large");
+  img->width = static_cast<int>(w);
+  img->height = static_cast<int>(h);
+  img->rgba.resize(static_cast<size_t>(w) * h * 4);
+  rows->resize(h);
+  for (png_uint_32 y = 0; y < h; ++y) (*rows)[y] = &img->rgba[static_cast<size_t>(y) * w * 4];
+  png_read_image(png, rows->data());
+  png_read_end(png, info);
+  png_textp texts = nullptr;
+  const int n = png_get_text(png, info, &texts, nullptr);
+  for (int i = 0; i < n; ++i)
+    img->text.emplace_back(texts[i].key, std::string(texts[i].text, texts[i].text_length));
+  return true;
+}
+
+}  // namespace
+
+Image read_png(const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ImageIoError("cannot read PNG '" + path + "': " + sys_error(errno));
+  std::unique_ptr<FILE, int (*)(FILE*)> guard(f, std::fclose);
+  uint8_t sig[8];
+  if (std::fread(sig, 1, 8, f) != 8 || png_sig_cmp(sig, 0, 8) != 0)
+    throw ImageIoError("cannot read PNG '" + path + "': not a PNG file");
+  PngErr err;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  if (!png) throw ImageIoError("cannot read PNG '" + path + "': png_create_read_struct failed");
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    throw ImageIoError("cannot read PNG '" + path + "': png_create_info_struct failed");
+  }
+  Image img;
+  std::vector<png_bytep> rows;
+  const bool ok = read_core(png, info, f, &img, &rows);
+  png_destroy_read_struct(&png, &info, nullptr);
+  if (!ok) throw ImageIoError("cannot read PNG '" + path + "': " + err.message);
+  return img;
+}
+
+}  // namespace ss

@@ -1,0 +1,59 @@
+// An 8-bit RGBA image (rows top-down) with PNG text metadata; PNG writing and reading via libpng.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ss {
+
+struct Rgba {
+  uint8_t r = 0, g = 0, b = 0, a = 255;
+  bool operator==(const Rgba&) const = default;
+};
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgba;  // width * height * 4, row 0 at the top
+  // PNG tEXt chunks, in order (key, value). render_frame fills scene, time_s, x_mm, version.
+  std::vector<std::pair<std::string, std::string>> text;
+
+  Image() = default;
+  Image(int w, int h, Rgba fill = {0, 0, 0, 0});
+  Rgba at(int x, int y) const {
+    const uint8_t* p = &rgba[(static_cast<size_t>(y) * width + x) * 4];
+    return {p[0], p[1], p[2], p[3]};
+  }
+  void set(int x, int y, Rgba c) {
+    uint8_t* p = &rgba[(static_cast<size_t>(y) * width + x) * 4];
+    p[0] = c.r; p[1] = c.g; p[2] = c.b; p[3] = c.a;
+  }
+  // The value of a text chunk, or "" if absent.
+  std::string text_value(const std::string& key) const;
+  void set_text(const std::string& key, const std::string& value);
+};
+
+// Thrown for any PNG I/O failure; what() names the path and the system error text.
+struct ImageIoError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct PngWriteOptions {
+  int zlib_level = 1;        // 0..9; 1 is ~5x faster than zlib's default 6 for ~20 % more bytes
+  bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster)
+};
+
+// Encodes the image (and its text chunks) to PNG bytes in memory.
+std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt = {});
+
+// Writes atomically: encodes, writes PATH.tmp, fsyncs it, renames it over PATH and fsyncs the
+// directory. On failure PATH is untouched, PATH.tmp is removed, and ImageIoError says
+// "cannot write PNG 'PATH': <what> (<strerror>)".
+void write_png(const std::string& path, const Image& img, const PngWriteOptions& opt = {});
+
+// Reads any PNG into RGBA8 with its tEXt/zTXt/iTXt chunks. Throws ImageIoError.
+Image read_png(const std::string& path);
+
+}  // namespace ss
