@@ -7,5 +7,6 @@ namespace ss::app {
 
 void add_bed_command(CLI::App& app);
 void add_keys_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace ss::app

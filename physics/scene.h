@@ -65,6 +65,7 @@ struct SliderParams {
   double push_dx_m = 0.0;                // push point, from the middle of the bottom plate
   double push_dy_m = 0.0;
   double drop_height_m = 0.0;            // start this high above the surface
+  double start_x_m = 0.0;                // plate middle at the start (0 = automatic, near x = 0)
   double fixed_depth_m = 0.0;            // mode fixed: bottom this far below the surface
   bool lid = false;                      // an addition: keeps grains from climbing into the boat
   SliderMode mode = SliderMode::Free;
@@ -80,6 +81,7 @@ struct RunParams {
   double dt_over_tc = 0.05;              // dt as a fraction of the smallest pair's t_c
   double heap_speed_fraction = 0.625;    // heap: grains faster than this fraction of v
   double signal_every_m = 0.25e-3;       // one signals.csv row per this much travel
+  double rest_time_s = 0.02;             // the slider rests on the bed this long before the drive starts
   double max_overlap_fraction = 0.2;     // blow-up guard: overlap / d beyond this stops the run
   int threads = 1;                       // force loop and integration threads
 };

@@ -1,0 +1,111 @@
+// sandslider run SCENE.toml [--out DIR] [--set section.key=value ...]
+// Drags the slider over the bed and writes DIR/signals.csv, DIR/topography.csv, DIR/summary.json.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "app/commands.h"
+#include "app/common.h"
+#include "app/run_output.h"
+#include "physics/experiment.h"
+#include "physics/state_io.h"
+
+namespace ss::app {
+
+namespace {
+struct RunArgs {
+  std::string scene, out, cache;
+  std::vector<std::string> set;
+  bool quiet = false;
+};
+
+void run_run(const RunArgs& a) {
+  Scene scene;
+  try {
+    scene = load_scene(a.scene, a.set);
+  } catch (const SceneError& e) {
+    fail(kBadInput, e.what());
+  }
+  const std::string out = a.out.empty() ? "out/" + scene.name : a.out;
+  try {
+    make_out_dir(out);
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  std::unique_ptr<Experiment> ex;
+  Progress bed_progress("bed", a.quiet);
+  try {
+    ex = std::make_unique<Experiment>(scene);
+    std::cerr << "sandslider run: scene " << scene.path << ": l = " << scene.slider.length_m * 1e3
+              << " mm, m = " << scene.slider.mass_kg * 1e3 << " g, P = " << scene.pressure_Pa() << " Pa, alpha = "
+              << scene.slider.front_angle_deg << " deg, push (" << scene.slider.push_dx_m * 1e3 << ", "
+              << scene.slider.push_dy_m * 1e3 << ") mm, v = " << scene.drive.speed_m_s * 1e3 << " mm/s, track "
+              << scene.run.distance_m * 1e3 << " mm; dt = " << ex->world().dt() << " s = " << scene.run.dt_over_tc
+              << " t_c (t_c = " << ex->world().tc_min() << " s)" << std::endl;
+    BedOptions bo;
+    bo.cache_dir = a.cache;
+    ex->prepare(bo, bed_progress.fn());
+    if (ex->bed().from_cache)
+      std::cerr << "sandslider run: bed from the cache " << ex->bed().file << std::endl;
+  } catch (const SceneError& e) {
+    fail(kBadInput, e.what());
+  } catch (const StateFileError& e) {
+    fail(kBadInput, e.what());
+  } catch (const SimulationError& e) {
+    fail(kSimulation, e.what());
+  }
+  FrameWriter frames(scene, out);
+  if (scene.output.frames_every_m > 0)
+    ex->set_frame_callback(scene.output.frames_every_m,
+                           [&frames](const World& w, const Slider& s, double x) { frames.frame(w, s, x); });
+  Progress progress("run", a.quiet);
+  ExperimentResult res;
+  try {
+    res = ex->run(progress.fn());
+  } catch (const SimulationError& e) {
+    // keep what was measured: the signals so far and the last good state
+    try {
+      if (ex->world().restore_last_good())
+        save_state(ex->world(), out + "/last_good.state", {{"kind", "last_good"}, {"error", e.what()}});
+    } catch (const std::exception& w) {
+      std::cerr << "sandslider: could not write the last good state: " << w.what() << std::endl;
+    }
+    fail(kSimulation, e.what());
+  }
+  try {
+    frames.finish();
+    write_signals_csv(out + "/signals.csv", res.signals);
+    write_topography_csv(out + "/topography.csv", res.topography, res.floor);
+    write_text_atomic(out + "/summary.json", res.summary.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  progress.done("done");
+  const auto& j = res.summary;
+  auto f = [&](const char* k, double scale = 1.0) {
+    return j[k].is_null() ? std::string("n/a") : std::to_string(j[k].get<double>() * scale);
+  };
+  std::printf(
+      "%s: lambda = %s mm (lambda/l = %s), a = %s mm (a/l = %s), periodicity %.2f, P = %.1f Pa -> %s\n"
+      "  %s\n  wall %.1f s, %.3g grain-steps/s, %.0f active grains; outputs in %s/\n",
+      scene.name.c_str(), f("wavelength_mm").c_str(), f("lambda_over_l").c_str(), f("amplitude_mm").c_str(),
+      f("a_over_l").c_str(), j["periodicity"].get<double>(), j["pressure_Pa"].get<double>(),
+      j["stable"].get<bool>() ? "stable" : "UNSTABLE (ripples)", j["reason"].get<std::string>().c_str(),
+      j["wall_seconds"].get<double>(), j["grain_steps_per_second"].get<double>(),
+      j["active_grains_mean"].get<double>(), out.c_str());
+}
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* c = app.add_subcommand("run", "Drag the slider over the bed; write signals.csv, topography.csv, summary.json");
+  c->add_option("scene", args->scene, "scene file (TOML)")->required();
+  c->add_option("--out,-o", args->out, "output folder (default: out/<scene name>)");
+  c->add_option("--set", args->set, "override a scene key: section.key=value (repeatable)");
+  c->add_option("--cache", args->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
+  c->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  c->callback([args] { run_run(*args); });
+}
+
+}  // namespace ss::app

@@ -1,0 +1,233 @@
+#include "physics/experiment.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "physics/surface.h"
+
+namespace ss {
+
+namespace {
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+Experiment::Experiment(const Scene& s) : scene_(s) {
+  if (!s.slider.enabled)
+    throw SceneError(s.path, "slider", "", "the scene has no [slider] table: sandslider run needs one");
+  world_ = std::make_unique<World>(s);
+}
+
+double Experiment::travel_m() const { return slider_->x - x_start_; }
+
+void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) {
+  const Scene& s = scene_;
+  const double d = s.grains.diameter_m;
+  bed_ = prepare_bed(*world_, bed_opt, progress);
+  h0_surface_ = bed_.surface_y_m;
+
+  auto slider = std::make_unique<Slider>(s, s.contact);
+  slider_ = slider.get();
+  // extents of the slider in x about its plate middle
+  double bx_min = 1e300, bx_max = -1e300;
+  for (const auto& dk : slider_->disks()) {
+    bx_min = std::min(bx_min, dk.bx - dk.r);
+    bx_max = std::max(bx_max, dk.bx + dk.r);
+  }
+  x_start_ = s.slider.start_x_m > 0 ? s.slider.start_x_m : 10.0 * d - bx_min;
+  const double need = x_start_ + s.run.distance_m + bx_max + (s.window.enabled ? s.window.ahead_m : 0.0) + 2.0 * d;
+  if (need > s.bed.length_m) {
+    std::ostringstream os;
+    os.precision(4);
+    os << "the bed is too short for the track: start " << x_start_ * 1e3 << " mm + distance " << s.run.distance_m * 1e3
+       << " mm + slider front " << bx_max * 1e3 << " mm + window ahead "
+       << (s.window.enabled ? s.window.ahead_m * 1e3 : 0.0) << " mm needs bed.length_mm >= " << need * 1e3;
+    throw SceneError(s.path, "bed.length_mm", std::to_string(s.bed.length_m * 1e3), os.str());
+  }
+  slider_->place_on_bed(*world_, x_start_);
+  world_->tools.push_back(std::move(slider));
+  // the window around the slider; grains outside it stay as they settled
+  if (s.window.enabled)
+    world_->region = ActiveRegion{slider_->rear_x() - s.window.behind_m, slider_->front_x() + s.window.ahead_m};
+  else
+    world_->region = ActiveRegion{};
+  world_->init();
+  // rest under its own weight, no drive
+  const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(s.run.rest_time_s / world_->dt()));
+  world_->run(rest_steps);
+  y0_ = slider_->y;
+  double rx, ry;
+  slider_->body_to_world(-0.5 * s.slider.length_m, 0.0, rx, ry);
+  rear_start_ = rx;
+  x_start_ = slider_->x;
+  // the untouched surface over the track, for the floor reference of the analysis
+  const SurfaceProfile sp = surface_profile(world_->grains, rear_start_, rear_start_ + s.run.distance_m, d);
+  initial_surface_ = sp.top_m;
+  slider_->start_drive(s.drive.speed_m_s);
+}
+
+int Experiment::heap_count() const {
+  const GrainState& g = world_->grains;
+  const double vth = scene_.run.heap_speed_fraction * scene_.drive.speed_m_s;
+  const double v2 = vth * vth;
+  int n = 0;
+  for (uint32_t i : g.active_list)
+    if (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] > v2) ++n;
+  return n;
+}
+
+SignalRow Experiment::sample() const {
+  const Slider& sl = *slider_;
+  const double l = scene_.slider.length_m;
+  SignalRow r;
+  r.x_m = travel_m();
+  r.t_s = sl.drive_t;
+  r.y_minus_y0_m = sl.y - y0_;
+  r.theta_rad = sl.theta;
+  r.h_rear_minus_h0_m = (sl.y - y0_) - 0.5 * l * std::sin(sl.theta);
+  double rx, ry;
+  sl.body_to_world(-0.5 * l, 0.0, rx, ry);
+  r.rear_bottom_minus_h0_m = ry - sl.disks()[0].r - h0_surface_;
+  r.heap_grains = heap_count();
+  r.pull_force_N = sl.pull_force_N;
+  r.drive_x_m = sl.virtual_x() - sl.drive_x0;
+  r.vx_m_s = sl.vx;
+  r.touching_bottom = sl.touching_bottom;
+  r.touching_front = sl.touching_front;
+  r.touching_rear = sl.touching_rear;
+  r.active_grains = static_cast<int>(world_->grains.active_list.size());
+  r.max_overlap_over_d = world_->last_stats.max_overlap_m / scene_.grains.diameter_m;
+  return r;
+}
+
+ExperimentResult Experiment::run(const ProgressFn& progress) {
+  const Scene& s = scene_;
+  const double d = s.grains.diameter_m;
+  ExperimentResult res;
+  World& w = *world_;
+  const double t_end = s.drive.speed_m_s > 0 ? s.run.distance_m / s.drive.speed_m_s : 0.0;
+  const uint64_t steps = static_cast<uint64_t>(std::ceil(t_end / w.dt()));
+  const double t0 = now_s();
+  const uint64_t step0 = w.grains.step;
+  double next_signal = 0.0, next_frame = 0.0;
+  double active_sum = 0;
+  uint64_t active_n = 0;
+  res.signals.push_back(sample());
+  next_signal = s.run.signal_every_m;
+  if (on_frame_ && frame_every_m_ > 0) {
+    on_frame_(w, *slider_, 0.0);
+    next_frame = frame_every_m_;
+  }
+  const uint64_t report = 2000;
+  for (uint64_t k = 0; k < steps; ++k) {
+    w.step();
+    const double drive_x = slider_->drive_v * slider_->drive_t;
+    if (drive_x >= next_signal) {
+      res.signals.push_back(sample());
+      next_signal += s.run.signal_every_m;
+    }
+    if (on_frame_ && frame_every_m_ > 0 && drive_x >= next_frame) {
+      on_frame_(w, *slider_, travel_m());
+      next_frame += frame_every_m_;
+    }
+    if (k % 64 == 0) {
+      active_sum += static_cast<double>(w.grains.active_list.size());
+      ++active_n;
+    }
+    if (progress && k % report == 0) {
+      const double el = now_s() - t0;
+      std::ostringstream os;
+      os.precision(3);
+      os << "x = " << travel_m() * 1e3 << " mm, " << w.grains.active_list.size() << " active grains, "
+         << (el > 0 ? active_sum / std::max<uint64_t>(1, active_n) * double(k) / el : 0.0) << " grain-steps/s";
+      progress(double(k) / double(steps), os.str());
+    }
+  }
+  const double wall = now_s() - t0;
+
+  // the wake: from the rear corner's start to its present position, minus a few d
+  double rx, ry;
+  slider_->body_to_world(-0.5 * s.slider.length_m, 0.0, rx, ry);
+  const double wake_end = std::max(rear_start_, rx - 2.0 * d);
+  const SurfaceProfile sp = surface_profile(w.grains, rear_start_, wake_end, d);
+  res.topography.x0_m = 0.5 * d;
+  res.topography.dx_m = d;
+  res.floor.x0_m = 0.5 * d;
+  res.floor.dx_m = d;
+  for (size_t k = 0; k < sp.top_m.size(); ++k) {
+    const double prev = k < initial_surface_.size() ? initial_surface_[k] : h0_surface_;
+    // a bin no grain covers (should not happen in a dense bed) takes the previous value
+    const double v = std::isnan(sp.top_m[k]) ? (res.topography.v.empty() ? 0.0 : res.topography.v.back())
+                                             : sp.top_m[k] - h0_surface_;
+    res.topography.v.push_back(v);
+    res.floor.v.push_back(std::isnan(prev) ? 0.0 : prev - h0_surface_);
+  }
+
+  const AnalysisOptions aopt = AnalysisOptions::for_grain_diameter(d);
+  nlohmann::json j;
+  const double l = s.slider.length_m;
+  if (res.topography.size() >= 16) {
+    res.wake = analyse_wake(res.topography, aopt, &res.floor);
+  } else {
+    res.wake.reason = "wake too short to analyse";
+  }
+  // means over the steady part of the signals
+  const double from = std::isfinite(res.wake.steady_from_m) ? res.wake.steady_from_m : 0.0;
+  double th = 0, hm = 0, heap = 0, pull = 0, spat = 0;
+  int n = 0;
+  for (const auto& r : res.signals)
+    if (r.x_m >= from) {
+      th += r.theta_rad;
+      heap += r.heap_grains;
+      pull += r.pull_force_N;
+      spat += r.touching_front > 0 ? 1 : 0;
+      ++n;
+    }
+  for (double v : res.topography.v) hm += v;
+  const double nn = std::max(1, n);
+  auto num = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const WakeAnalysis& a = res.wake;
+  j["scene"] = s.name;
+  j["wavelength_mm"] = num(a.wavelength_m * 1e3);
+  j["wavelength_err_mm"] = num(a.wavelength_err_m * 1e3);
+  j["amplitude_mm"] = num(a.amplitude_m * 1e3);
+  j["amplitude_err_mm"] = num(a.amplitude_err_m * 1e3);
+  j["amplitude_rms_mm"] = num(a.amplitude_rms_m * 1e3);
+  j["lambda_over_l"] = num(a.wavelength_m / l);
+  j["a_over_l"] = num(a.amplitude_m / l);
+  j["periodicity"] = a.periodicity;
+  j["cycles"] = a.cycles;
+  j["rms_over_floor"] = num(a.rms_over_floor);
+  j["stable"] = a.stable;
+  j["reason"] = a.reason;
+  j["pressure_Pa"] = s.pressure_Pa();
+  j["mean_theta_deg"] = th / nn * 180.0 / M_PI;
+  j["mean_h_minus_h0_mm"] = res.topography.empty() ? 0.0 : hm / double(res.topography.size()) * 1e3;
+  j["mean_heap_grains"] = heap / nn;
+  j["mean_pull_force_N"] = pull / nn;
+  j["drag_over_mg"] = pull / nn / (s.slider.mass_kg * w.gravity());
+  j["spatula_contact_fraction"] = spat / nn;
+  j["y0_mm"] = y0_ * 1e3;
+  j["h0_mm"] = bed_.thickness_m * 1e3;
+  j["distance_mm"] = travel_m() * 1e3;
+  j["wake_length_mm"] = res.topography.length_m() * 1e3;
+  j["steps"] = w.grains.step - step0;
+  j["dt_s"] = w.dt();
+  j["wall_seconds"] = wall;
+  j["active_grains_mean"] = active_n ? active_sum / double(active_n) : 0.0;
+  j["grain_steps_per_second"] = wall > 0 ? j["active_grains_mean"].get<double>() * double(w.grains.step - step0) / wall : 0.0;
+  j["seconds_per_metre"] = travel_m() > 0 ? wall / travel_m() : 0.0;
+  j["bed_grains"] = bed_.grains;
+  j["bed_hash"] = bed_.hash;
+  j["seed"] = s.bed.seed;
+  j["slider_mass_g"] = s.slider.mass_kg * 1e3;
+  j["slider_length_mm"] = l * 1e3;
+  j["slider_inertia_kg_m2"] = slider_->inertia();
+  j["version"] = SANDSLIDER_VERSION;
+  res.summary = j;
+  return res;
+}
+
+}  // namespace ss

@@ -1,0 +1,78 @@
+// The slider experiment of the paper, end to end: the bed (cached), the slider placed at rest
+// on it, a resting phase (y0 taken at its end), the drive over run.distance, the signals
+// sampled along the way, the wake's topography and the analysis (λ, a, periodicity, stable).
+//
+// x (signals and topography) is the distance travelled by the slider: the plate middle's
+// displacement since the drive started. The topography is put on the same axis through the rear
+// corner: x = x_bin - (rear corner's x at the start), so that it starts at zero at x = 0.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "physics/analysis.h"
+#include "physics/bed.h"
+#include "physics/scene.h"
+#include "physics/slider.h"
+#include "physics/snapshot.h"
+#include "physics/world.h"
+
+namespace ss {
+
+struct SignalRow {
+  double x_m, t_s, y_minus_y0_m, theta_rad, h_rear_minus_h0_m, rear_bottom_minus_h0_m;
+  int heap_grains;
+  double pull_force_N, drive_x_m, vx_m_s;
+  int touching_bottom, touching_front, touching_rear;
+  int active_grains;
+  double max_overlap_over_d;
+};
+
+struct ExperimentResult {
+  std::vector<SignalRow> signals;
+  Signal topography;       // h - h0 of the wake on the x axis above [m]
+  Signal floor;            // the untouched bed over the same range, analysed the same way
+  WakeAnalysis wake;
+  nlohmann::json summary;  // summary.json
+};
+
+class Experiment {
+ public:
+  explicit Experiment(const Scene& s);
+
+  // Bed (cache or settle), slider at rest on it, resting phase. Throws SceneError for a bed too
+  // short for the track, SimulationError for a blow-up.
+  void prepare(const BedOptions& bed_opt, const ProgressFn& progress);
+  // Frame callback: called every `every_m` of travel (0 = never) with the travel x.
+  using FrameFn = std::function<void(const World&, const Slider&, double x_m)>;
+  void set_frame_callback(double every_m, FrameFn fn) {
+    frame_every_m_ = every_m;
+    on_frame_ = std::move(fn);
+  }
+  // The drive over the track; then the wake is measured and analysed.
+  ExperimentResult run(const ProgressFn& progress);
+
+  World& world() { return *world_; }
+  Slider& slider() { return *slider_; }
+  const BedInfo& bed() const { return bed_; }
+  double y0() const { return y0_; }
+  double travel_m() const;
+
+ private:
+  SignalRow sample() const;
+  int heap_count() const;
+
+  Scene scene_;
+  std::unique_ptr<World> world_;
+  Slider* slider_ = nullptr;  // owned by world_->tools
+  BedInfo bed_;
+  double y0_ = 0, x_start_ = 0, rear_start_ = 0, h0_surface_ = 0;
+  std::vector<double> initial_surface_;  // the untouched bed (bins of d from rear_start_)
+  double frame_every_m_ = 0;
+  FrameFn on_frame_;
+};
+
+}  // namespace ss

@@ -1,0 +1,325 @@
+#include "physics/slider.h"
+
+#include <box2d/box2d.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ss {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+// Disks from (x0, y0) along direction angle `ang` over `length`, spacing `pitch`, skipping the
+// first (it is the corner disk, already placed).
+void add_line(std::vector<SliderDisk>& out, double x0, double y0, double ang, double length, double pitch, double r,
+              SliderDisk::Part part) {
+  if (length <= 0) return;
+  const int n = std::max(1, static_cast<int>(std::lround(length / pitch)));
+  const double step = length / n;
+  for (int k = 1; k <= n; ++k)
+    out.push_back({x0 + k * step * std::cos(ang), y0 + k * step * std::sin(ang), r, part});
+}
+}  // namespace
+
+std::vector<SliderDisk> slider_geometry(const Scene& s) {
+  const auto& sp = s.slider;
+  const double d = s.grains.diameter_m;
+  const double r = 0.5 * sp.disk_diameter_ratio * d;
+  const double pitch = sp.disk_spacing_ratio * 2.0 * r;
+  const double l = sp.length_m;
+  std::vector<SliderDisk> out;
+  // bottom plate: n disks from -l/2 to +l/2 (the corner disks belong to the plate)
+  const int nb = std::max(2, static_cast<int>(std::lround(l / pitch)) + 1);
+  for (int k = 0; k < nb; ++k) out.push_back({-0.5 * l + l * k / (nb - 1), 0.0, r, SliderDisk::Bottom});
+  // front spatula from the front corner, at alpha from the horizontal, leaning forward for alpha < 90
+  const double alpha = sp.front_angle_deg * kDeg;
+  add_line(out, 0.5 * l, 0.0, alpha, sp.front_length_over_l * l, pitch, r, SliderDisk::Front);
+  // rear plate from the rear corner, at rear_angle from the horizontal, leaning backward
+  const double beta = M_PI - sp.rear_angle_deg * kDeg;
+  add_line(out, -0.5 * l, 0.0, beta, sp.rear_length_over_l * l, pitch, r, SliderDisk::Rear);
+  if (sp.lid) {
+    // a lid from the spatula tip to the rear plate tip keeps grains out of the boat
+    const SliderDisk* ftip = nullptr;
+    const SliderDisk* rtip = nullptr;
+    for (const auto& dk : out) {
+      if (dk.part == SliderDisk::Front) ftip = &dk;
+      if (dk.part == SliderDisk::Rear) rtip = &dk;
+    }
+    if (ftip && rtip) {
+      const double fx = ftip->bx, fy = ftip->by, rx = rtip->bx, ry = rtip->by;
+      const double len = std::hypot(fx - rx, fy - ry);
+      std::vector<SliderDisk> lid;
+      add_line(lid, rx, ry, std::atan2(fy - ry, fx - rx), len, pitch, r, SliderDisk::Lid);
+      if (!lid.empty()) lid.pop_back();  // the last one sits on the spatula tip
+      out.insert(out.end(), lid.begin(), lid.end());
+    }
+  }
+  return out;
+}
+
+Slider::Slider(const Scene& s, const ContactParams& contact) {
+  const auto& sp = s.slider;
+  disks_ = slider_geometry(s);
+  length_ = sp.length_m;
+  mass_ = sp.mass_kg;
+  com_bx_ = sp.com_dx_m;
+  push_bx_ = sp.push_dx_m;
+  push_by_ = sp.push_dy_m;
+  spring_k_ = s.drive.spring_N_per_m;
+  mode_ = sp.mode;
+  skin_ = 0.1 * s.grains.diameter_m;
+  law_ = make_contact_law(contact, sp.friction);
+
+  // Mass data from Box2D: the disks as circle fixtures of equal density, in units of d (Box2D is
+  // tuned for objects of about one unit). The inertia about the imposed centre of mass follows by
+  // the parallel-axis theorem from the geometric centroid Box2D reports.
+  const double d = s.grains.diameter_m;
+  b2World world(b2Vec2(0.0f, 0.0f));
+  b2BodyDef bd;
+  bd.type = b2_dynamicBody;
+  b2Body* body = world.CreateBody(&bd);
+  for (const auto& dk : disks_) {
+    b2CircleShape c;
+    c.m_p.Set(static_cast<float>(dk.bx / d), static_cast<float>(dk.by / d));
+    c.m_radius = static_cast<float>(dk.r / d);
+    b2FixtureDef fd;
+    fd.shape = &c;
+    fd.density = 1.0f;
+    body->CreateFixture(&fd);
+  }
+  b2MassData md;
+  body->GetMassData(&md);
+  // scale to the slider's mass; lengths back to metres
+  const double mscale = mass_ / md.mass;
+  const double gx = md.center.x * d, gy = md.center.y * d;
+  const double i_origin = md.I * mscale * d * d;  // about the body origin
+  const double i_centroid = i_origin - mass_ * (gx * gx + gy * gy);
+  const double cx = com_bx_, cy = 0.0;
+  inertia_ = sp.inertia_scale * (i_centroid + mass_ * ((cx - gx) * (cx - gx) + (cy - gy) * (cy - gy)));
+  dwx_.resize(disks_.size());
+  dwy_.resize(disks_.size());
+  disk_fx.assign(disks_.size(), 0.0);
+  disk_fy.assign(disks_.size(), 0.0);
+}
+
+void Slider::body_to_world(double bx, double by, double& wx, double& wy) const {
+  const double c = std::cos(theta), s = std::sin(theta);
+  wx = x + c * bx - s * by;
+  wy = y + s * bx + c * by;
+}
+
+void Slider::disk_position(size_t k, double& wx, double& wy) const {
+  wx = dwx_[k];
+  wy = dwy_[k];
+}
+
+void Slider::update_disks() {
+  const double c = std::cos(theta), s = std::sin(theta);
+  for (size_t k = 0; k < disks_.size(); ++k) {
+    dwx_[k] = x + c * disks_[k].bx - s * disks_[k].by;
+    dwy_[k] = y + s * disks_[k].bx + c * disks_[k].by;
+  }
+}
+
+double Slider::front_x() const {
+  double m = -std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < disks_.size(); ++k) m = std::max(m, dwx_[k] + disks_[k].r);
+  return m;
+}
+
+double Slider::rear_x() const {
+  double m = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < disks_.size(); ++k) m = std::min(m, dwx_[k] - disks_[k].r);
+  return m;
+}
+
+double Slider::push_x() const {
+  double wx, wy;
+  body_to_world(push_bx_, push_by_, wx, wy);
+  return wx;
+}
+
+void Slider::place_on_bed(const World& w, double x_m) {
+  const GrainState& g = w.grains;
+  x = x_m;
+  theta = 0.0;
+  double ymin = -std::numeric_limits<double>::infinity();
+  for (const auto& dk : disks_) {
+    const double dxw = x + dk.bx;
+    for (size_t j = 0; j < g.size(); ++j) {
+      const double rs = g.r[j] + dk.r;
+      const double dx = g.x[j] - dxw;
+      if (std::fabs(dx) >= rs) continue;
+      ymin = std::max(ymin, g.y[j] + std::sqrt(rs * rs - dx * dx) - dk.by);
+    }
+  }
+  if (!std::isfinite(ymin)) throw std::runtime_error("slider placed where there is no bed below it");
+  const auto& sp = w.scene().slider;
+  y = ymin + sp.drop_height_m;
+  if (mode_ == SliderMode::Fixed) y = ymin - sp.fixed_depth_m;
+  fixed_y_ = y;
+  vx = vy = omega = 0.0;
+  gravity_ = w.gravity();
+  update_disks();
+  pairs_valid_ = false;
+}
+
+void Slider::start_drive(double speed_m_s) {
+  drive_x0 = push_x();
+  drive_v = speed_m_s;
+  drive_t = 0.0;
+  driving = true;
+}
+
+void Slider::accelerations(double& ax, double& ay, double& alpha) const {
+  ax = (grain_fx + pull_force_N) / mass_;
+  ay = grain_fy / mass_ - gravity_;
+  double c = std::cos(theta), s = std::sin(theta);
+  // drive torque about the centre of mass: r x F with F = (pull, 0)
+  const double rpy = s * (push_bx_ - com_bx_) + c * push_by_;
+  alpha = (grain_torque - rpy * pull_force_N) / inertia_;
+  if (mode_ != SliderMode::Free) alpha = 0.0;
+  if (mode_ == SliderMode::Fixed) ay = 0.0;
+}
+
+void Slider::first_half(World& w, double dt) {
+  double ax, ay, al;
+  accelerations(ax, ay, al);
+  const double h = 0.5 * dt;
+  vx += h * ax;
+  vy += h * ay;
+  omega += h * al;
+  // move the centre of mass, then rebuild the origin from it
+  const double c0 = std::cos(theta), s0 = std::sin(theta);
+  double xc = x + c0 * com_bx_, yc = y + s0 * com_bx_;
+  xc += dt * vx;
+  yc += dt * vy;
+  theta += dt * omega;
+  const double c1 = std::cos(theta), s1 = std::sin(theta);
+  x = xc - c1 * com_bx_;
+  y = yc - s1 * com_bx_;
+  if (mode_ == SliderMode::Fixed) y = fixed_y_;
+  if (driving) drive_t += dt;
+  update_disks();
+  // the active window follows the slider
+  const auto& win = w.scene().window;
+  if (win.enabled) w.region = ActiveRegion{rear_x() - win.behind_m, front_x() + win.ahead_m};
+}
+
+void Slider::on_rebuild(World&) { pairs_valid_ = false; }
+
+void Slider::rebuild_pairs(const World& w) {
+  const GrainState& g = w.grains;
+  const auto& xr = w.neighbors.x_ref;
+  const auto& yr = w.neighbors.y_ref;
+  std::unordered_map<uint64_t, PairHistory> old;
+  for (const auto& p : pairs_)
+    if (p.h.touching) old[(uint64_t(p.disk) << 32) | p.grain] = p.h;
+  pairs_.clear();
+  double bx0 = 1e300, bx1 = -1e300, by0 = 1e300, by1 = -1e300, rmax = 0;
+  for (size_t k = 0; k < disks_.size(); ++k) {
+    bx0 = std::min(bx0, dwx_[k]);
+    bx1 = std::max(bx1, dwx_[k]);
+    by0 = std::min(by0, dwy_[k]);
+    by1 = std::max(by1, dwy_[k]);
+    rmax = std::max(rmax, disks_[k].r);
+  }
+  const double reach = rmax + w.r_max() + skin_;
+  for (uint32_t i : w.neighbors.candidates) {
+    if (g.fixed[i] && !w.scene().slider.enabled) continue;
+    if (xr[i] < bx0 - reach || xr[i] > bx1 + reach || yr[i] < by0 - reach || yr[i] > by1 + reach) continue;
+    for (size_t k = 0; k < disks_.size(); ++k) {
+      const double dx = xr[i] - dwx_[k], dy = yr[i] - dwy_[k];
+      const double cut = g.r[i] + disks_[k].r + skin_;
+      if (dx * dx + dy * dy >= cut * cut) continue;
+      Pair p{static_cast<uint32_t>(k), i, PairHistory{}};
+      auto it = old.find((uint64_t(k) << 32) | i);
+      if (it != old.end()) p.h = it->second;
+      pairs_.push_back(p);
+    }
+  }
+  ref_x_ = dwx_;
+  ref_y_ = dwy_;
+  pairs_valid_ = true;
+}
+
+void Slider::forces(World& w, double dt) {
+  if (pairs_valid_) {
+    const double lim = 0.25 * skin_ * skin_;
+    for (size_t k = 0; k < disks_.size(); ++k) {
+      const double dx = dwx_[k] - ref_x_[k], dy = dwy_[k] - ref_y_[k];
+      if (dx * dx + dy * dy > lim) {
+        pairs_valid_ = false;
+        break;
+      }
+    }
+  }
+  if (!pairs_valid_) rebuild_pairs(w);
+  GrainState& g = w.grains;
+  const double c = std::cos(theta), s = std::sin(theta);
+  const double xc = x + c * com_bx_, yc = y + s * com_bx_;
+  grain_fx = grain_fy = grain_torque = 0.0;
+  touching_bottom = touching_front = touching_rear = 0;
+  std::fill(disk_fx.begin(), disk_fx.end(), 0.0);
+  std::fill(disk_fy.begin(), disk_fy.end(), 0.0);
+  std::vector<uint8_t> touched(disks_.size(), 0);
+  contacts_.clear();
+  for (auto& p : pairs_) {
+    const uint32_t i = p.grain, k = p.disk;
+    const double dx = g.x[i] - dwx_[k], dy = g.y[i] - dwy_[k];
+    const double rsq = dx * dx + dy * dy;
+    const double rs = g.r[i] + disks_[k].r;
+    if (rsq >= rs * rs) {
+      if (p.h.touching) p.h = PairHistory{};
+      continue;
+    }
+    // velocity of the disk centre: V + omega x (r_k - r_com)
+    const double ox = dwx_[k] - xc, oy = dwy_[k] - yc;
+    const double vdx = vx - omega * oy, vdy = vy + omega * ox;
+    PairInput in{dx, dy, rsq, g.r[i], disks_[k].r, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], omega, g.m[i]};
+    const PairForce f = law_->pair(in, p.h, dt);
+    if (g.active[i]) {
+      g.fx[i] += f.fx;
+      g.fy[i] += f.fy;
+      g.tq[i] -= g.r[i] * f.tor;
+    }
+    grain_fx -= f.fx;
+    grain_fy -= f.fy;
+    grain_torque += ox * (-f.fy) - oy * (-f.fx) - disks_[k].r * f.tor;
+    disk_fx[k] -= f.fx;
+    disk_fy[k] -= f.fy;
+    touched[k] = 1;
+    const double rr = std::sqrt(rsq);
+    contacts_.push_back({k, i, f.fn, f.ft, dx / rr, dy / rr});
+    const double overlap = rs - rr;
+    if (overlap > w.last_stats.max_overlap_m) {
+      w.last_stats.max_overlap_m = overlap;
+      w.last_stats.max_i = i;
+      w.last_stats.max_j = i;
+    }
+  }
+  for (size_t k = 0; k < disks_.size(); ++k) {
+    if (!touched[k]) continue;
+    if (disks_[k].part == SliderDisk::Bottom) ++touching_bottom;
+    else if (disks_[k].part == SliderDisk::Front) ++touching_front;
+    else if (disks_[k].part == SliderDisk::Rear) ++touching_rear;
+  }
+  // drive: a spring from the virtual point to the push point, purely horizontal
+  pull_force_N = driving ? spring_k_ * (virtual_x() - push_x()) : 0.0;
+}
+
+void Slider::second_half(World&, double dt) {
+  double ax, ay, al;
+  accelerations(ax, ay, al);
+  const double h = 0.5 * dt;
+  vx += h * ax;
+  vy += h * ay;
+  omega += h * al;
+  if (mode_ != SliderMode::Free) omega = 0.0;
+  if (mode_ == SliderMode::Fixed) vy = 0.0;
+}
+
+}  // namespace ss

@@ -1,0 +1,107 @@
+// The slider of the paper (Section II.B): a rigid body of disks of 1.2 d — bottom plate of length
+// l, front spatula at angle alpha, rear plate — with its mass m at the middle of the bottom plate
+// (plus an optional offset) and its moment of inertia from the geometry. It is driven by a spring
+// k from a virtual point moving at v to the push point (dx, dy) in the body frame, the force purely
+// horizontal. Its pose and dynamics are integrated by us in double (velocity Verlet, in step with
+// the grains); grain-slider forces use the same contact law as grain-grain pairs.
+//
+// Body frame: origin at the middle of the bottom plate, on the line of the bottom disks' centres;
+// x' forward (direction of motion), y' up. Pose: origin (x, y) and pitch theta (ccw, nose up > 0).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "physics/contact_law.h"
+#include "physics/scene.h"
+#include "physics/world.h"
+
+namespace ss {
+
+struct SliderDisk {
+  double bx, by;   // body-frame centre [m]
+  double r;        // radius [m]
+  enum Part : uint8_t { Bottom, Front, Rear, Lid } part;
+};
+
+// Geometry of the slider's disks in the body frame, from the scene (pure, testable).
+std::vector<SliderDisk> slider_geometry(const Scene& s);
+
+class Slider final : public Tool {
+ public:
+  Slider(const Scene& s, const ContactParams& contact);
+
+  // Places the slider at rest on the bed with its plate middle at x = x_m (bottom disks just
+  // touching the highest grain below them), plus drop_height; mode fixed: fixed_depth below.
+  void place_on_bed(const World& w, double x_m);
+  // Starts the drive: the virtual point starts at the push point's current x and moves at v.
+  void start_drive(double speed_m_s);
+
+  // Tool interface
+  void first_half(World& w, double dt) override;
+  void forces(World& w, double dt) override;
+  void second_half(World& w, double dt) override;
+  void on_rebuild(World& w) override;
+
+  // --- state (double) ---
+  double x = 0, y = 0, theta = 0;      // plate middle and pitch
+  double vx = 0, vy = 0, omega = 0;    // of the centre of mass
+  double drive_x0 = 0, drive_v = 0, drive_t = 0;  // virtual point: x0 + v t
+  bool driving = false;                // false: no spring (resting phase)
+  double pull_force_N = 0;             // spring force this step
+  // forces of the grains on the slider this step, and the count of touching disks per part
+  double grain_fx = 0, grain_fy = 0, grain_torque = 0;
+  int touching_bottom = 0, touching_front = 0, touching_rear = 0;
+  std::vector<double> disk_fx, disk_fy;  // per disk, this step
+
+  // --- model ---
+  const std::vector<SliderDisk>& disks() const { return disks_; }
+  double mass() const { return mass_; }
+  double inertia() const { return inertia_; }
+  double com_bx() const { return com_bx_; }
+  double length() const { return length_; }
+  SliderMode mode() const { return mode_; }
+
+  // touching slider-grain pairs of the last force evaluation (for snapshots)
+  struct Contact {
+    uint32_t disk, grain;
+    double fn, ft, nx, ny;  // normal from the disk to the grain
+  };
+  const std::vector<Contact>& contacts() const { return contacts_; }
+
+  // world positions
+  void disk_position(size_t k, double& wx, double& wy) const;
+  void body_to_world(double bx, double by, double& wx, double& wy) const;
+  double front_x() const;   // largest world x of a disk edge
+  double rear_x() const;    // smallest
+  double push_x() const;
+  double virtual_x() const { return drive_x0 + drive_v * drive_t; }
+
+ private:
+  void update_disks();
+  void rebuild_pairs(const World& w);
+  void accelerations(double& ax, double& ay, double& alpha) const;
+
+  std::vector<SliderDisk> disks_;
+  std::vector<double> dwx_, dwy_;      // disk world positions (updated each half step)
+  double mass_ = 0, inertia_ = 0, com_bx_ = 0, length_ = 0;
+  double push_bx_ = 0, push_by_ = 0, spring_k_ = 0, gravity_ = 9.81;
+  SliderMode mode_ = SliderMode::Free;
+  double fixed_y_ = 0;
+  std::unique_ptr<ContactLaw> law_;
+
+  // slider-grain pair list (rebuilt when a disk moved more than skin/2, or the world rebuilt)
+  struct Pair {
+    uint32_t disk, grain;
+    PairHistory h;
+  };
+  std::vector<Pair> pairs_;
+  std::vector<Contact> contacts_;
+  std::vector<double> ref_x_, ref_y_;
+  double skin_ = 0;
+  bool pairs_valid_ = false;
+};
+
+}  // namespace ss
