@@ -12,12 +12,12 @@ void write_signals_csv(const std::string& path, const std::vector<SignalRow>& ro
   std::ostringstream os;
   os.precision(10);
   os << "x_mm,t_s,y_minus_y0_mm,theta_deg,h_rear_minus_h0_mm,rear_bottom_minus_h0_mm,heap_grains,pull_force_N,"
-        "drive_x_mm,vx_mm_s,touching_bottom,touching_front,touching_rear,active_grains,max_overlap_over_d\n";
+        "drive_x_mm,vx_mm_s,touching_bottom,touching_front,touching_rear,rear_corner_touching,active_grains,max_overlap_over_d\n";
   for (const auto& r : rows)
     os << r.x_m * 1e3 << ',' << r.t_s << ',' << r.y_minus_y0_m * 1e3 << ',' << r.theta_rad * 180.0 / M_PI << ','
        << r.h_rear_minus_h0_m * 1e3 << ',' << r.rear_bottom_minus_h0_m * 1e3 << ',' << r.heap_grains << ','
        << r.pull_force_N << ',' << r.drive_x_m * 1e3 << ',' << r.vx_m_s * 1e3 << ',' << r.touching_bottom << ','
-       << r.touching_front << ',' << r.touching_rear << ',' << r.active_grains << ',' << r.max_overlap_over_d << '\n';
+       << r.touching_front << ',' << r.touching_rear << ',' << r.rear_corner_touching << ',' << r.active_grains << ',' << r.max_overlap_over_d << '\n';
   write_text_atomic(path, os.str());
 }
 

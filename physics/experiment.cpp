@@ -1,9 +1,11 @@
 #include "physics/experiment.h"
 
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <sstream>
 
+#include "physics/rigid_world.h"
 #include "physics/surface.h"
 
 namespace ss {
@@ -13,6 +15,24 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 }  // namespace
+
+std::vector<double> ray_cast_surface(const World& w, double x0_m, double x1_m, double bin_m) {
+  // Box2D scene query: a vertical ray per bin centre, from above the highest grain down to y = 0.
+  RigidWorld rw(w.scene().grains.diameter_m);
+  rw.sync(w, nullptr, x0_m - 2.0 * w.r_max(), x1_m + 2.0 * w.r_max());
+  double ytop = 0.0;
+  const GrainState& g = w.grains;
+  for (size_t i = 0; i < g.size(); ++i)
+    if (g.x[i] >= x0_m - w.r_max() && g.x[i] <= x1_m + w.r_max()) ytop = std::max(ytop, g.y[i] + g.r[i]);
+  ytop += w.scene().grains.diameter_m;
+  const size_t nb = static_cast<size_t>(std::max(0.0, std::floor((x1_m - x0_m) / bin_m)));
+  std::vector<double> out(nb, std::numeric_limits<double>::quiet_NaN());
+  for (size_t k = 0; k < nb; ++k) {
+    const auto h = rw.ray_down(x0_m + (k + 0.5) * bin_m, ytop, 0.0);
+    if (h.hit) out[k] = h.y_m;
+  }
+  return out;
+}
 
 Experiment::Experiment(const Scene& s) : scene_(s) {
   if (!s.slider.enabled)
@@ -55,16 +75,22 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
     world_->region = ActiveRegion{};
   world_->init();
   // rest under its own weight, no drive
+  // At least rest_time_s, then until the slider is at rest (every point slower than 0.1 mm/s),
+  // at most ten times as long: y0 is the altitude of a slider resting on the bed.
   const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(s.run.rest_time_s / world_->dt()));
   world_->run(rest_steps);
+  const double v_rest = 1e-4, half_l = 0.5 * s.slider.length_m;
+  for (uint64_t extra = 0; extra < 9 * rest_steps; extra += 1000) {
+    if (std::hypot(slider_->vx, slider_->vy) + std::fabs(slider_->omega) * half_l < v_rest) break;
+    world_->run(1000);
+  }
   y0_ = slider_->y;
   double rx, ry;
   slider_->body_to_world(-0.5 * s.slider.length_m, 0.0, rx, ry);
   rear_start_ = rx;
   x_start_ = slider_->x;
   // the untouched surface over the track, for the floor reference of the analysis
-  const SurfaceProfile sp = surface_profile(world_->grains, rear_start_, rear_start_ + s.run.distance_m, d);
-  initial_surface_ = sp.top_m;
+  initial_surface_ = ray_cast_surface(*world_, rear_start_, rear_start_ + s.run.distance_m, d);
   slider_->start_drive(s.drive.speed_m_s);
 }
 
@@ -97,6 +123,7 @@ SignalRow Experiment::sample() const {
   r.touching_bottom = sl.touching_bottom;
   r.touching_front = sl.touching_front;
   r.touching_rear = sl.touching_rear;
+  r.rear_corner_touching = sl.rear_corner_touching ? 1 : 0;
   r.active_grains = static_cast<int>(world_->grains.active_list.size());
   r.max_overlap_over_d = world_->last_stats.max_overlap_m / scene_.grains.diameter_m;
   return r;
@@ -151,16 +178,16 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   double rx, ry;
   slider_->body_to_world(-0.5 * s.slider.length_m, 0.0, rx, ry);
   const double wake_end = std::max(rear_start_, rx - 2.0 * d);
-  const SurfaceProfile sp = surface_profile(w.grains, rear_start_, wake_end, d);
+  const std::vector<double> top = ray_cast_surface(w, rear_start_, wake_end, d);
   res.topography.x0_m = 0.5 * d;
   res.topography.dx_m = d;
   res.floor.x0_m = 0.5 * d;
   res.floor.dx_m = d;
-  for (size_t k = 0; k < sp.top_m.size(); ++k) {
+  for (size_t k = 0; k < top.size(); ++k) {
     const double prev = k < initial_surface_.size() ? initial_surface_[k] : h0_surface_;
     // a bin no grain covers (should not happen in a dense bed) takes the previous value
-    const double v = std::isnan(sp.top_m[k]) ? (res.topography.v.empty() ? 0.0 : res.topography.v.back())
-                                             : sp.top_m[k] - h0_surface_;
+    const double v = std::isnan(top[k]) ? (res.topography.v.empty() ? 0.0 : res.topography.v.back())
+                                        : top[k] - h0_surface_;
     res.topography.v.push_back(v);
     res.floor.v.push_back(std::isnan(prev) ? 0.0 : prev - h0_surface_);
   }

@@ -27,6 +27,7 @@ struct SignalRow {
   int heap_grains;
   double pull_force_N, drive_x_m, vx_m_s;
   int touching_bottom, touching_front, touching_rear;
+  int rear_corner_touching;
   int active_grains;
   double max_overlap_over_d;
 };
@@ -38,6 +39,10 @@ struct ExperimentResult {
   WakeAnalysis wake;
   nlohmann::json summary;  // summary.json
 };
+
+// The free surface by Box2D ray casts (one vertical ray per bin centre): the top of the first
+// grain met, NaN where none. Used for the wake and the untouched bed alike.
+std::vector<double> ray_cast_surface(const World& w, double x0_m, double x1_m, double bin_m);
 
 class Experiment {
  public:

@@ -366,7 +366,7 @@ const std::vector<KeyDef>& registry() {
       F("run", "signal_every_mm", "mm", mm, gt(0), "one signals.csv row per this much travel",
         [](Scene& s) -> double& { return s.run.signal_every_m; }),
       F("run", "rest_time_s", "s", 1, ge(0),
-        "the slider rests on the bed this long before the drive starts; y0 is taken then",
+        "the slider rests at least this long, then until it is at rest (< 0.1 mm/s, at most 10x as long), before the drive starts; y0 is taken then",
         [](Scene& s) -> double& { return s.run.rest_time_s; }),
       F("run", "max_overlap_fraction", "", 1, gt(0),
         "blow-up guard: a run stops with an error when an overlap exceeds this fraction of d",

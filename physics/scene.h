@@ -81,7 +81,7 @@ struct RunParams {
   double dt_over_tc = 0.05;              // dt as a fraction of the smallest pair's t_c
   double heap_speed_fraction = 0.625;    // heap: grains faster than this fraction of v
   double signal_every_m = 0.25e-3;       // one signals.csv row per this much travel
-  double rest_time_s = 0.02;             // the slider rests on the bed this long before the drive starts
+  double rest_time_s = 0.05;             // the slider rests at least this long (then until at rest) before the drive
   double max_overlap_fraction = 0.2;     // blow-up guard: overlap / d beyond this stops the run
   int threads = 1;                       // force loop and integration threads
 };

@@ -301,6 +301,7 @@ void Slider::forces(World& w, double dt) {
       w.last_stats.max_j = i;
     }
   }
+  rear_corner_touching = !touched.empty() && touched[0];
   for (size_t k = 0; k < disks_.size(); ++k) {
     if (!touched[k]) continue;
     if (disks_[k].part == SliderDisk::Bottom) ++touching_bottom;

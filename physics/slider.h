@@ -54,6 +54,7 @@ class Slider final : public Tool {
   // forces of the grains on the slider this step, and the count of touching disks per part
   double grain_fx = 0, grain_fy = 0, grain_torque = 0;
   int touching_bottom = 0, touching_front = 0, touching_rear = 0;
+  bool rear_corner_touching = false;   // disk 0, the rear end of the bottom plate
   std::vector<double> disk_fx, disk_fy;  // per disk, this step
 
   // --- model ---

@@ -1,0 +1,55 @@
+// The Box2D side of the world, for scene queries (picking, ray casts): a b2World that mirrors the
+// floor grains, the mobile grains of a range of x, and the slider's disks as circle fixtures.
+// Nothing is ever stepped in it — the dynamics are ours, in double (DESIGN.md §3) — so it is
+// synchronised on demand, before a query.
+//
+// Box2D 2.4 is tuned for objects of about one length unit and has 1 m baked in as its unit
+// (REFERENCE.md §2.1), so the mirror works in units of the mean grain diameter d: at x = 3 m
+// (6000 d) a float coordinate still resolves 5e-4 d, plenty for picking and bins of one d.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+class b2World;
+class b2Body;
+
+namespace ss {
+
+class World;
+class Slider;
+
+class RigidWorld {
+ public:
+  explicit RigidWorld(double unit_m);
+  ~RigidWorld();
+  RigidWorld(const RigidWorld&) = delete;
+  RigidWorld& operator=(const RigidWorld&) = delete;
+
+  // Mirrors every grain with x in [xlo, xhi] (all when xlo > xhi) and the slider (if any).
+  void sync(const World& w, const Slider* slider, double xlo_m = 1.0, double xhi_m = 0.0);
+
+  struct Hit {
+    bool hit = false;
+    int grain = -1;       // grain index, or -1 - k for slider disk k
+    double y_m = 0.0;     // height of the hit point
+  };
+  // A vertical ray from (x, y_from) down to y_to; the first grain (or floor grain) it meets.
+  // Slider disks are ignored unless include_slider.
+  Hit ray_down(double x_m, double y_from_m, double y_to_m, bool include_slider = false) const;
+  // The grain (or slider disk, as -1 - k) whose disk contains the point; -1 - 1e9 style "none" is
+  // reported as hit = false.
+  Hit pick(double x_m, double y_m) const;
+
+  size_t mirrored_grains() const;
+  b2World& b2() { return *world_; }
+
+ private:
+  double unit_;
+  std::unique_ptr<b2World> world_;
+  std::vector<b2Body*> grain_body_;
+  b2Body* slider_body_ = nullptr;
+  size_t slider_disks_ = 0;
+};
+
+}  // namespace ss

@@ -1,0 +1,196 @@
+// The slider experiment on small, fast scenes: geometry and mass data, the rear-corner relation
+// of the paper (Eq. 1), the active window against the whole bed, a slider at rest, and P.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "physics/experiment.h"
+#include "physics/rigid_world.h"
+#include "physics/slider.h"
+#include "physics/surface.h"
+
+namespace {
+
+std::string cache_dir() {
+  const auto p = std::filesystem::temp_directory_path() / "sandslider-test-cache";
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+// l = 8 mm, P = 25 Pa, k_N = 100 N/m: a bed of 60 mm x 3 mm that settles in a few seconds.
+const char* kScene = R"(
+[scene]
+name = "slider_test"
+[bed]
+length_mm = 60
+thickness_mm = 3
+[contact]
+kn_N_per_m = 100
+[slider]
+length_mm = 8
+mass_g = 0.010194
+[run]
+distance_mm = 12
+rest_time_s = 0.03
+[window]
+ahead_mm = 5
+behind_mm = 6
+)";
+
+ss::Scene scene(const std::vector<std::string>& set = {}) { return ss::parse_scene(kScene, "slider_test", set); }
+
+ss::BedOptions bed_opt() {
+  ss::BedOptions o;
+  o.cache_dir = cache_dir();
+  return o;
+}
+
+TEST(SliderGeometry, PlateSpatulaAndRearPlate) {
+  const ss::Scene s = scene({"slider.front_angle_deg=60", "slider.rear_angle_deg=30"});
+  const auto disks = ss::slider_geometry(s);
+  const double d = s.grains.diameter_m, r = 0.6 * d, l = s.slider.length_m;
+  int bottom = 0;
+  const ss::SliderDisk* front_tip = nullptr;
+  const ss::SliderDisk* rear_tip = nullptr;
+  for (const auto& k : disks) {
+    EXPECT_DOUBLE_EQ(k.r, r);
+    if (k.part == ss::SliderDisk::Bottom) {
+      ++bottom;
+      EXPECT_DOUBLE_EQ(k.by, 0.0);
+      EXPECT_GE(k.bx, -0.5 * l - 1e-12);
+      EXPECT_LE(k.bx, 0.5 * l + 1e-12);
+    }
+    if (k.part == ss::SliderDisk::Front) front_tip = &k;
+    if (k.part == ss::SliderDisk::Rear) rear_tip = &k;
+  }
+  // touching disks of 1.2 d along 8 mm: 8 / 0.6 + 1 = 14.3 -> 14 disks
+  EXPECT_EQ(bottom, 14);
+  ASSERT_TRUE(front_tip && rear_tip);
+  EXPECT_NEAR(std::atan2(front_tip->by, front_tip->bx - 0.5 * l) * 180 / M_PI, 60.0, 1e-9);
+  EXPECT_NEAR(std::hypot(front_tip->bx - 0.5 * l, front_tip->by), 0.25 * l, 1e-12);
+  EXPECT_NEAR(std::atan2(rear_tip->by, -(rear_tip->bx + 0.5 * l)) * 180 / M_PI, 30.0, 1e-9);
+}
+
+TEST(SliderGeometry, MassDataFromBox2dMatchesPointMasses) {
+  const ss::Scene s = scene({"slider.com_dx_mm=1"});
+  ss::Slider sl(s, s.contact);
+  const auto& disks = sl.disks();
+  // equal disks of equal density: I about the centre of mass = sum m_k (|r_k - c|^2 + r^2/2)
+  const double mk = s.slider.mass_kg / disks.size();
+  double I = 0;
+  for (const auto& k : disks) I += mk * ((k.bx - 1e-3) * (k.bx - 1e-3) + k.by * k.by + 0.5 * k.r * k.r);
+  EXPECT_NEAR(sl.inertia() / I, 1.0, 1e-5);
+  EXPECT_DOUBLE_EQ(sl.mass(), s.slider.mass_kg);
+}
+
+TEST(SliderRun, PressureIsMgOverLd) {
+  const ss::Scene s = scene();
+  EXPECT_NEAR(s.pressure_Pa(), s.slider.mass_kg * 9.81 / (s.slider.length_m * s.grains.diameter_m), 1e-12);
+  EXPECT_NEAR(s.pressure_Pa(), 25.0, 0.01);
+}
+
+TEST(SliderRun, AtRestWithoutDriveStaysAtRest) {
+  ss::Experiment ex(scene({"drive.speed_mm_s=0"}));
+  ex.prepare(bed_opt(), nullptr);
+  ss::Slider& sl = ex.slider();
+  const double x0 = sl.x, y0 = sl.y, th0 = sl.theta;
+  ex.world().run(20000);  // 0.064 s
+  const double d = 0.5e-3;
+  EXPECT_LT(std::fabs(sl.x - x0), 0.01 * d);
+  EXPECT_LT(std::fabs(sl.y - y0), 0.01 * d);
+  EXPECT_LT(std::fabs(sl.theta - th0), 1e-3);
+  // the drive spring (v = 0) holds it: a force far below the weight
+  EXPECT_LT(std::fabs(sl.pull_force_N), 0.05 * sl.mass() * 9.81);
+}
+
+TEST(SliderRun, WakeFollowsTheRearCornerWhileItTouches) {
+  ss::Experiment ex(scene({"run.signal_every_mm=0.1"}));
+  ex.prepare(bed_opt(), nullptr);
+  const ss::ExperimentResult res = ex.run(nullptr);
+  const double d = 0.5e-3;
+  ASSERT_GT(res.topography.size(), 10u);
+  int checked = 0;
+  for (const auto& r : res.signals) {
+    if (!r.rear_corner_touching || std::fabs(r.theta_rad) > 0.2) continue;
+    // the rear corner is at x (travel) on the topography's axis, up to (l/2)(1 - cos theta)
+    const double xk = r.x_m;
+    const long k = std::lround((xk - res.topography.x0_m) / res.topography.dx_m);
+    if (k < 2 || k + 2 >= static_cast<long>(res.topography.size())) continue;
+    EXPECT_NEAR(res.topography.v[static_cast<size_t>(k)], r.h_rear_minus_h0_m, d) << "at x = " << xk * 1e3 << " mm";
+    ++checked;
+  }
+  EXPECT_GT(checked, 8);
+}
+
+// Grain-scale dynamics are chaotic: a start shifted by 1e-11 m already changes theta by degrees
+// within a few mm. So the window is checked against that intrinsic spread: the window run may
+// not differ from the whole-bed run more than a perturbed whole-bed run does (with a margin).
+TEST(SliderRun, ActiveWindowStaysWithinTheChaoticSpreadOfTheWholeBed) {
+  const std::string x0 = "slider.start_x_mm=10.714";
+  ss::Experiment win(scene({"run.distance_mm=4", x0}));
+  ss::Experiment whole(scene({"run.distance_mm=4", x0, "window.enabled=false"}));
+  ss::Experiment pert(scene({"run.distance_mm=4", "slider.start_x_mm=10.71400001", "window.enabled=false"}));
+  for (auto* e : {&win, &whole, &pert}) e->prepare(bed_opt(), nullptr);
+  const auto rw = win.run(nullptr), rh = whole.run(nullptr), rp = pert.run(nullptr);
+  ASSERT_EQ(rw.signals.size(), rh.signals.size());
+  ASSERT_EQ(rp.signals.size(), rh.signals.size());
+  auto spread = [&](const ss::ExperimentResult& a, double& dy, double& dth) {
+    dy = dth = 0;
+    for (size_t k = 0; k < a.signals.size(); ++k) {
+      dy = std::max(dy, std::fabs(a.signals[k].y_minus_y0_m - rh.signals[k].y_minus_y0_m));
+      dth = std::max(dth, std::fabs(a.signals[k].theta_rad - rh.signals[k].theta_rad));
+    }
+  };
+  double dy_w, dth_w, dy_p, dth_p;
+  spread(rw, dy_w, dth_w);
+  spread(rp, dy_p, dth_p);
+  const double d = 0.5e-3;
+  EXPECT_GT(dth_p, 0.0) << "the perturbation should change something";
+  EXPECT_LT(dy_w, 2.0 * dy_p + 0.05 * d) << "window " << dy_w / d << " d, chaos " << dy_p / d << " d";
+  EXPECT_LT(dth_w, 2.0 * dth_p + 0.002) << "window " << dth_w << " rad, chaos " << dth_p << " rad";
+  // and the window integrated far fewer grains
+  EXPECT_LT(rw.summary["active_grains_mean"].get<double>(), 0.7 * rh.summary["active_grains_mean"].get<double>());
+}
+
+TEST(SliderRun, BedTooShortForTheTrackIsRefusedNamingTheKey) {
+  ss::Experiment ex(scene({"run.distance_mm=100"}));
+  try {
+    ex.prepare(bed_opt(), nullptr);
+    FAIL() << "expected a SceneError";
+  } catch (const ss::SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("bed.length_mm"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RigidWorld, RayCastSurfaceEqualsTheDoubleProfile) {
+  ss::Experiment ex(scene());
+  ex.prepare(bed_opt(), nullptr);
+  const ss::World& w = ex.world();
+  const double d = 0.5e-3;
+  // away from the slider: 40..55 mm
+  const auto rays = ss::ray_cast_surface(w, 40e-3, 55e-3, d);
+  const auto prof = ss::surface_profile(w.grains, 40e-3, 55e-3, d);
+  ASSERT_EQ(rays.size(), prof.top_m.size());
+  for (size_t k = 0; k < rays.size(); ++k) EXPECT_NEAR(rays[k], prof.top_m[k], 1e-3 * d) << k;
+}
+
+TEST(RigidWorld, PickFindsTheGrainUnderThePoint) {
+  ss::Experiment ex(scene());
+  ex.prepare(bed_opt(), nullptr);
+  const ss::World& w = ex.world();
+  ss::RigidWorld rw(0.5e-3);
+  rw.sync(w, &ex.slider());
+  for (uint32_t i : {100u, 200u, 300u}) {
+    const auto h = rw.pick(w.grains.x[i] + 0.3 * w.grains.r[i], w.grains.y[i] - 0.2 * w.grains.r[i]);
+    ASSERT_TRUE(h.hit);
+    EXPECT_EQ(h.grain, static_cast<int>(i));
+  }
+  double wx, wy;
+  ex.slider().disk_position(3, wx, wy);
+  const auto h = rw.pick(wx, wy);
+  ASSERT_TRUE(h.hit);
+  EXPECT_EQ(h.grain, -1 - 3);
+}
+
+}  // namespace
