@@ -33,7 +33,7 @@ struct PairInput {
   double radi, radj; // radii (radj = 0 for a plane wall)
   double vrx, vry;   // relative velocity
   double wi, wj;     // angular velocities (counter-clockwise)
-  double meff;       // effective mass
+  double meff;       // effective mass (needed by begin() only: the pair loop fills it lazily)
 };
 
 // Result on i (j gets the opposite force). Torques: tau_i = -radi * tor, tau_j = -radj * tor.
@@ -42,6 +42,7 @@ struct PairForce {
   double tor = 0;
   double fn = 0;     // normal force along n = del/|del| (positive = repulsive)
   double ft = 0;     // tangential force along t = (-n_y, n_x)
+  double overlap = 0;  // radi + radj - |del| (> 0 while touching)
 };
 
 // The type-erased handle the world holds. The pair loop of a law is instantiated once, in the

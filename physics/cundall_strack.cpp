@@ -69,6 +69,7 @@ struct CundallStrack {
     f.tor = rinv * (in.dx * fs2 - in.dy * fs1);
     f.fn = ccel * r;
     f.ft = (-in.dy * fs1 + in.dx * fs2) * rinv;
+    f.overlap = in.radi + in.radj - r;
     return f;
   }
 };

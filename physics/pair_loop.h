@@ -42,9 +42,11 @@ void pair_loop(const Law& law, GrainState& g, NeighborList& nl, double dt, Force
         if (h.touching) law.end(h);
         continue;
       }
-      PairInput in{dx, dy, rsq, r[i], r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j],
-                   effective_mass(g, i, j)};
-      if (!h.touching) law.begin(in, h);
+      PairInput in{dx, dy, rsq, r[i], r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], 0.0};
+      if (!h.touching) {
+        in.meff = effective_mass(g, i, j);
+        law.begin(in, h);
+      }
       const PairForce f = law.force(in, h, dt);
       if (ai) {
         g.fx[i] += f.fx;
@@ -57,9 +59,8 @@ void pair_loop(const Law& law, GrainState& g, NeighborList& nl, double dt, Force
         g.tq[j] -= r[j] * f.tor;
       }
       ++st.contacts;
-      const double overlap = radsum - std::sqrt(rsq);
-      if (overlap > st.max_overlap_m) {
-        st.max_overlap_m = overlap;
+      if (f.overlap > st.max_overlap_m) {
+        st.max_overlap_m = f.overlap;
         st.max_i = i;
         st.max_j = j;
       }

@@ -284,6 +284,8 @@ nlohmann::json load_state(World& w, const std::string& path) {
   w.grains.fx = std::move(fx);
   w.grains.fy = std::move(fy);
   w.grains.tq = std::move(tq);
+  for (auto& t : w.tools) t->on_rebuild(w);
+  w.find_wall_candidates();
   return header;
 }
 

@@ -29,7 +29,17 @@ void World::init(bool from_reference) {
   else
     neighbors.update(grains, region, true);
   for (auto& t : tools) t->on_rebuild(*this);
+  find_wall_candidates();
   compute_forces(0.0);
+}
+
+void World::find_wall_candidates() {
+  // grains move at most skin/2 between list builds, so this holds until the next build
+  wall_candidates_.clear();
+  const double reach = neighbors.skin();
+  for (uint32_t i : grains.active_list)
+    if (grains.x[i] - grains.r[i] - reach < wall_xlo || grains.x[i] + grains.r[i] + reach > wall_xhi)
+      wall_candidates_.push_back(i);
 }
 
 void World::compute_forces(double law_dt) {
@@ -50,7 +60,7 @@ void World::wall_forces(double law_dt) {
   for (int side = 0; side < 2; ++side) {
     const double xw = side == 0 ? wall_xlo : wall_xhi;
     auto& hist = wall_hist[side];
-    for (uint32_t i : g.active_list) {
+    for (uint32_t i : wall_candidates_) {
       const double dx = g.x[i] - xw;
       if (std::fabs(dx) >= g.r[i]) continue;
       PairHistory& h = hist[i];
@@ -84,8 +94,10 @@ void World::step() {
   // 2. neighbours
   bool tool_rebuild = false;
   for (auto& t : tools) tool_rebuild = tool_rebuild || t->needs_rebuild(*this);
-  if (neighbors.update(g, region, tool_rebuild))
+  if (neighbors.update(g, region, tool_rebuild)) {
     for (auto& t : tools) t->on_rebuild(*this);
+    find_wall_candidates();
+  }
   // 3. forces
   compute_forces(dt_);
   // 4. half kick
@@ -121,6 +133,7 @@ bool World::restore_last_good() {
   std::swap(wall_hist[0], backup_.wall_hist[0]);
   std::swap(wall_hist[1], backup_.wall_hist[1]);
   backup_.valid = false;
+  find_wall_candidates();
   return true;
 }
 

@@ -91,6 +91,8 @@ class World {
   // The last state that passed a health check (kept every kBackupInterval steps), swapped back
   // in after a blow-up so that it can be written. False if there is none.
   bool restore_last_good();
+  // Grains within reach of a side wall; called at every list build (and after a load).
+  void find_wall_candidates();
   static constexpr uint64_t kBackupInterval = 4096;
 
  private:
@@ -107,6 +109,7 @@ class World {
     std::unordered_map<uint32_t, PairHistory> wall_hist[2];
   } backup_;
   void keep_last_good();
+  std::vector<uint32_t> wall_candidates_;  // active grains within reach of a wall (per list build)
 
   Scene scene_;
   std::unique_ptr<ContactLaw> grain_law_;
