@@ -62,15 +62,23 @@ void OffscreenContext::destroy_framebuffer() {
 }
 
 Image OffscreenContext::read_rgba() {
-  Image img(width_, height_);
-  std::vector<uint8_t> tmp(img.rgba.size());
+  Image img;
+  read_rgba(img);
+  return img;
+}
+
+void OffscreenContext::read_rgba(Image& out) {
+  const size_t stride = static_cast<size_t>(width_) * 4, bytes = stride * height_;
+  out.width = width_;
+  out.height = height_;
+  out.rgba.resize(bytes);
+  out.text.clear();
+  staging_.resize(bytes);
   gl_.BindFramebuffer(GL_FRAMEBUFFER, fbo_);
   gl_.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  gl_.ReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, tmp.data());
-  const size_t stride = static_cast<size_t>(width_) * 4;
+  gl_.ReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, staging_.data());
   for (int y = 0; y < height_; ++y)
-    std::memcpy(&img.rgba[static_cast<size_t>(y) * stride], &tmp[static_cast<size_t>(height_ - 1 - y) * stride], stride);
-  return img;
+    std::memcpy(&out.rgba[static_cast<size_t>(y) * stride], &staging_[static_cast<size_t>(height_ - 1 - y) * stride], stride);
 }
 
 namespace {

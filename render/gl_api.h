@@ -33,6 +33,7 @@ namespace ss {
   X(TexImage2D, decltype(&::glTexImage2D))                                              \
   X(TexParameteri, decltype(&::glTexParameteri))                                        \
   X(DrawArrays, decltype(&::glDrawArrays))                                              \
+  X(DrawElements, decltype(&::glDrawElements))                                          \
   X(ActiveTexture, PFNGLACTIVETEXTUREPROC)                                              \
   X(BlendFuncSeparate, PFNGLBLENDFUNCSEPARATEPROC)                                      \
   X(GenFramebuffers, PFNGLGENFRAMEBUFFERSPROC)                                          \
@@ -48,13 +49,12 @@ namespace ss {
   X(DeleteBuffers, PFNGLDELETEBUFFERSPROC)                                              \
   X(BindBuffer, PFNGLBINDBUFFERPROC)                                                    \
   X(BufferData, PFNGLBUFFERDATAPROC)                                                    \
+  X(BufferSubData, PFNGLBUFFERSUBDATAPROC)                                              \
   X(GenVertexArrays, PFNGLGENVERTEXARRAYSPROC)                                          \
   X(DeleteVertexArrays, PFNGLDELETEVERTEXARRAYSPROC)                                    \
   X(BindVertexArray, PFNGLBINDVERTEXARRAYPROC)                                          \
   X(EnableVertexAttribArray, PFNGLENABLEVERTEXATTRIBARRAYPROC)                          \
   X(VertexAttribPointer, PFNGLVERTEXATTRIBPOINTERPROC)                                  \
-  X(VertexAttribDivisor, PFNGLVERTEXATTRIBDIVISORPROC)                                  \
-  X(DrawArraysInstanced, PFNGLDRAWARRAYSINSTANCEDPROC)                                  \
   X(CreateShader, PFNGLCREATESHADERPROC)                                                \
   X(ShaderSource, PFNGLSHADERSOURCEPROC)                                                \
   X(CompileShader, PFNGLCOMPILESHADERPROC)                                              \

@@ -89,6 +89,13 @@ bool encode_core(png_structp png, png_infop info, const Image* img, bool opaque,
 }  // namespace
 
 std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt) {
+  std::vector<uint8_t> out;
+  encode_png(img, opt, out);
+  return out;
+}
+
+void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_t>& out) {
+  out.clear();
   if (img.width <= 0 || img.height <= 0 ||
       img.rgba.size() != static_cast<size_t>(img.width) * img.height * 4)
     throw ImageIoError("cannot encode PNG: image is empty or its buffer has the wrong size");
@@ -96,8 +103,7 @@ std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt) {
   if (opaque)
     for (size_t i = 3; i < img.rgba.size(); i += 4)
       if (img.rgba[i] != 255) { opaque = false; break; }
-  std::vector<uint8_t> out;
-  out.reserve(img.rgba.size() / 4);
+  if (out.capacity() < img.rgba.size() / 2) out.reserve(img.rgba.size() / 2);
   std::vector<uint8_t> row(opaque ? static_cast<size_t>(img.width) * 3 : 0);
   std::vector<png_text> texts(img.text.size());
   for (size_t i = 0; i < img.text.size(); ++i) {
@@ -117,16 +123,15 @@ std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt) {
   const bool ok = encode_core(png, info, &img, opaque, opt.zlib_level, &out, &texts, &row);
   png_destroy_write_struct(&png, &info);
   if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
-  return out;
 }
 
 void write_png(const std::string& path, const Image& img, const PngWriteOptions& opt) {
   auto fail = [&](const std::string& what, int e) -> void {
     throw ImageIoError("cannot write PNG '" + path + "': " + what + " (" + sys_error(e) + ")");
   };
-  std::vector<uint8_t> bytes;
+  thread_local std::vector<uint8_t> bytes;
   try {
-    bytes = encode_png(img, opt);
+    encode_png(img, opt, bytes);
   } catch (const ImageIoError& e) {
     throw ImageIoError("cannot write PNG '" + path + "': " + e.what());
   }

@@ -45,11 +45,14 @@ struct PngWriteOptions {
   bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster)
 };
 
-// Encodes the image (and its text chunks) to PNG bytes in memory.
+// Encodes the image (and its text chunks) to PNG bytes in memory. The second form reuses out's
+// memory (it is cleared first).
 std::vector<uint8_t> encode_png(const Image& img, const PngWriteOptions& opt = {});
+void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_t>& out);
 
 // Writes atomically: encodes, writes PATH.tmp, fsyncs it, renames it over PATH and fsyncs the
-// directory. On failure PATH is untouched, PATH.tmp is removed, and ImageIoError says
+// directory. The encoded bytes go through a per-thread buffer that is kept between calls (fresh
+// memory is expensive to touch, see OffscreenContext::read_rgba). On failure PATH is untouched, PATH.tmp is removed, and ImageIoError says
 // "cannot write PNG 'PATH': <what> (<strerror>)".
 void write_png(const std::string& path, const Image& img, const PngWriteOptions& opt = {});
 

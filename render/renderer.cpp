@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <stdexcept>
 #include <vector>
@@ -63,7 +64,7 @@ struct QuadInst {
 enum SegKind { kRound = 0, kButt = 1, kArrow = 2 };
 
 struct Command {
-  int type;       // 0 disks, 1 segments, 2 quads
+  int type;       // program, see Renderer::Impl
   size_t first, count;
   unsigned texture;  // quads only
 };
@@ -79,10 +80,12 @@ flat out vec2 v_r;
 flat out vec4 v_fill;
 flat out vec4 v_line;
 void main() {
-  vec2 corner = vec2((gl_VertexID & 1) == 0 ? -1.0 : 1.0, (gl_VertexID & 2) == 0 ? -1.0 : 1.0);
+  // One triangle per disk: the equilateral triangle around the circle of radius R.
+  float a = radians(90.0 + 120.0 * float(gl_VertexID % 3));
   float R = a_geom.z + 1.0;
-  vec2 p = a_geom.xy + corner * R;
-  v_off = corner * R;
+  vec2 off = 2.0 * R * vec2(cos(a), sin(a));
+  vec2 p = a_geom.xy + off;
+  v_off = off;
   v_r = a_geom.zw;
   v_fill = a_fill;
   v_line = a_line;
@@ -123,6 +126,7 @@ void main() {
   // Lines thinner than a pixel: 1 px wide with proportionally less ink.
   if (hw < 0.5) { ink = max(hw, 0.0) * 2.0; hw = 0.5; }
   float ext = max(hw, a_q.w) + 1.0;
+  // The rectangle [-ext, L + ext] x [-ext, ext]: corner gl_VertexID & 3 of an indexed quad.
   float u = (gl_VertexID & 1) == 0 ? -ext : L + ext;
   float v = (gl_VertexID & 2) == 0 ? -ext : ext;
   vec2 p = p0 + t * u + n * v;
@@ -172,6 +176,7 @@ out vec2 v_tc;
 flat out vec4 v_col;
 flat out float v_mode;
 void main() {
+  // Corner gl_VertexID & 3 of an indexed quad (0 top-left, 1 top-right, 2 bottom-left, 3 bottom-right).
   bool right = (gl_VertexID & 1) != 0, bottom = (gl_VertexID & 2) != 0;
   vec2 p = vec2(right ? a_dst.z : a_dst.x, bottom ? a_dst.w : a_dst.y);
   v_tc = vec2(right ? a_src.z : a_src.x, bottom ? a_src.w : a_src.y) / u_tex;
@@ -234,9 +239,13 @@ const Rgba kPanel{255, 255, 255, 215};
 
 // ------------------------------------------------------------------ Impl
 struct Renderer::Impl {
+  // Programs: 0 disk quads, 1 segment quads, 2 textured quads; one instance array each.
+  // (Point sprites, one vertex per disk or segment, were measured: no faster for disks and 2.5x
+  // slower for chains on llvmpipe, because their bounding squares cover more pixels.)
+  enum { kDiskQuad = 0, kSegQuad = 1, kTexQuad = 2, kPrograms = 3 };
   std::unique_ptr<OffscreenContext> ctx;
-  unsigned prog[3] = {0, 0, 0}, vao[3] = {0, 0, 0}, vbo[3] = {0, 0, 0};
-  int u_view[3] = {-1, -1, -1};
+  unsigned prog[kPrograms] = {}, vao[kPrograms] = {}, vbo[3] = {};
+  int u_view[kPrograms] = {-1, -1, -1};
   int u_tex = -1, u_sampler = -1;
   std::unique_ptr<GlyphAtlas> atlas;
   std::string atlas_font;
@@ -248,6 +257,23 @@ struct Renderer::Impl {
   std::vector<DiskInst> disks;
   std::vector<SegInst> segs;
   std::vector<QuadInst> quads;
+  // Batched vertex data: every item's attributes repeated for each of its vertices, drawn with
+  // one glDrawArrays(GL_TRIANGLES) per command. What was measured on llvmpipe (2 cores, 20 000
+  // disks + 60 000 chains): instancing (4 vertices per instance) costs ~1.5 us per instance,
+  // because the draw module runs its vertex pipeline once per instance; batched quads removed
+  // that; then a disk's cost is per triangle (setup and binning), not per pixel (a constant
+  // colour shader or no blending changed nothing), so a disk is ONE triangle circumscribing the
+  // circle (43 instead of 77 ms CPU for 20 000 disks), cut out by the fragment shader with
+  // analytic AA. A chain stays a two-triangle rectangle: one enclosing triangle has twice its
+  // area and measured 1.8x slower (thin shapes cover many more raster blocks); it is drawn
+  // indexed (4 vertices, 6 indices), 25 % faster than 6 plain vertices.
+  static constexpr int kVerts[3] = {3, 4, 4};  // vertices per item: disk, segment, textured quad
+  unsigned ibo = 0;
+  size_t ibo_quads = 0;  // quads the index buffer covers
+  std::vector<DiskInst> disk_v;
+  std::vector<SegInst> seg_v;
+  std::vector<QuadInst> quad_v;
+  size_t vbo_cap[3] = {0, 0, 0};  // bytes allocated in each vertex buffer
   std::vector<Command> cmds;
   std::vector<std::pair<unsigned, std::pair<int, int>>> tex_sizes;  // texture -> size
 
@@ -262,44 +288,44 @@ struct Renderer::Impl {
       if (id == t) return sz;
     return {1, 1};
   }
-
-  // command recording: consecutive items of one type (and texture) merge into one draw
-  void begin(int type, unsigned texture = 0) {
-    const size_t first = type == 0 ? disks.size() : type == 1 ? segs.size() : quads.size();
-    if (!cmds.empty() && cmds.back().type == type && cmds.back().texture == texture &&
-        cmds.back().first + cmds.back().count == first)
-      return;
-    cmds.push_back({type, first, 0, texture});
+  static int array_of(int type) { return type; }
+  size_t array_size(int type) const {
+    const int a = array_of(type);
+    return a == 0 ? disks.size() : a == 1 ? segs.size() : quads.size();
   }
-  void end(int type) {
-    const size_t n = type == 0 ? disks.size() : type == 1 ? segs.size() : quads.size();
-    cmds.back().count = n - cmds.back().first;
+
+  // Command recording: consecutive items of one program (and texture) merge into one draw.
+  void record(int type, unsigned texture = 0) {
+    const size_t index = array_size(type) - 1;  // the item just appended
+    if (!cmds.empty() && cmds.back().type == type && cmds.back().texture == texture &&
+        cmds.back().first + cmds.back().count == index) {
+      ++cmds.back().count;
+      return;
+    }
+    cmds.push_back({type, index, 1, texture});
   }
   void disk(float cx, float cy, float r, float outline, Rgba fill, Rgba line) {
-    begin(0);
     disks.push_back({cx, cy, r, outline, fill, line});
-    end(0);
+    record(kDiskQuad);
   }
   void seg(float x0, float y0, float x1, float y1, float hw, SegKind k, Rgba c, float hl = 0, float hh = 0) {
-    begin(1);
     segs.push_back({x0, y0, x1, y1, hw, static_cast<float>(k), hl, hh, c});
-    end(1);
+    record(kSegQuad);
   }
   void rect(float x0, float y0, float x1, float y1, Rgba c) {
     const float ym = 0.5f * (y0 + y1);
     seg(x0, ym, x1, ym, 0.5f * (y1 - y0), kButt, c);
   }
   void quad(unsigned tex, float x0, float y0, float x1, float y1, float u0, float v0, float u1, float v1, Rgba c, float mode) {
-    begin(2, tex);
     quads.push_back({x0, y0, x1, y1, u0, v0, u1, v1, c, mode});
-    end(2);
+    record(kTexQuad, tex);
   }
   void text(const std::string& s, float x, float y_baseline, Rgba c) {
     std::vector<GlyphQuad> g;
     atlas->layout(s, x, y_baseline, g);
     for (const auto& q : g) quad(atlas_tex, q.x0, q.y0, q.x1, q.y1, q.u0, q.v0, q.u1, q.v1, c, 0.0f);
   }
-
+  void set_attributes(int type, size_t base);  // attribute pointers at byte offset base
   void flush();
 };
 
@@ -355,38 +381,53 @@ unsigned Renderer::Impl::compile(const char* vs, const char* fs, const char* nam
   return p;
 }
 
+void Renderer::Impl::set_attributes(int type, size_t base) {
+  const GlApi& gl = ctx->gl();
+  auto ptr = [&](GLuint loc, int n, GLenum t, bool norm, size_t stride, size_t off) {
+    gl.VertexAttribPointer(loc, n, t, norm ? GL_TRUE : GL_FALSE, static_cast<GLsizei>(stride),
+                           reinterpret_cast<const void*>(base + off));
+  };
+  switch (array_of(type)) {
+    case 0:
+      ptr(0, 4, GL_FLOAT, false, sizeof(DiskInst), offsetof(DiskInst, cx));
+      ptr(1, 4, GL_UNSIGNED_BYTE, true, sizeof(DiskInst), offsetof(DiskInst, fill));
+      ptr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(DiskInst), offsetof(DiskInst, line));
+      break;
+    case 1:
+      ptr(0, 4, GL_FLOAT, false, sizeof(SegInst), offsetof(SegInst, x0));
+      ptr(1, 4, GL_FLOAT, false, sizeof(SegInst), offsetof(SegInst, hw));
+      ptr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(SegInst), offsetof(SegInst, col));
+      break;
+    default:
+      ptr(0, 4, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, x0));
+      ptr(1, 4, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, u0));
+      ptr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(QuadInst), offsetof(QuadInst, col));
+      ptr(3, 1, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, mode));
+  }
+}
+
 void Renderer::Impl::setup_pipelines() {
   const GlApi& gl = ctx->gl();
-  prog[0] = compile(kDiskVS, kDiskFS, "disk");
-  prog[1] = compile(kSegVS, kSegFS, "segment");
-  prog[2] = compile(kQuadVS, kQuadFS, "quad");
-  for (int k = 0; k < 3; ++k) u_view[k] = gl.GetUniformLocation(prog[k], "u_view");
-  u_tex = gl.GetUniformLocation(prog[2], "u_tex");
-  u_sampler = gl.GetUniformLocation(prog[2], "u_sampler");
-  gl.GenVertexArrays(3, vao);
+  prog[kDiskQuad] = compile(kDiskVS, kDiskFS, "disk");
+  prog[kSegQuad] = compile(kSegVS, kSegFS, "segment");
+  prog[kTexQuad] = compile(kQuadVS, kQuadFS, "quad");
+  for (int k = 0; k < kPrograms; ++k) u_view[k] = gl.GetUniformLocation(prog[k], "u_view");
+  u_tex = gl.GetUniformLocation(prog[kTexQuad], "u_tex");
+  u_sampler = gl.GetUniformLocation(prog[kTexQuad], "u_sampler");
+  gl.GenVertexArrays(kPrograms, vao);
   gl.GenBuffers(3, vbo);
-  auto attr = [&](GLuint loc, int n, GLenum type, bool norm, size_t stride, size_t off) {
-    gl.EnableVertexAttribArray(loc);
-    gl.VertexAttribPointer(loc, n, type, norm ? GL_TRUE : GL_FALSE, static_cast<GLsizei>(stride),
-                           reinterpret_cast<const void*>(off));
-    gl.VertexAttribDivisor(loc, 1);
-  };
-  gl.BindVertexArray(vao[0]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0]);
-  attr(0, 4, GL_FLOAT, false, sizeof(DiskInst), offsetof(DiskInst, cx));
-  attr(1, 4, GL_UNSIGNED_BYTE, true, sizeof(DiskInst), offsetof(DiskInst, fill));
-  attr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(DiskInst), offsetof(DiskInst, line));
-  gl.BindVertexArray(vao[1]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1]);
-  attr(0, 4, GL_FLOAT, false, sizeof(SegInst), offsetof(SegInst, x0));
-  attr(1, 4, GL_FLOAT, false, sizeof(SegInst), offsetof(SegInst, hw));
-  attr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(SegInst), offsetof(SegInst, col));
-  gl.BindVertexArray(vao[2]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[2]);
-  attr(0, 4, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, x0));
-  attr(1, 4, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, u0));
-  attr(2, 4, GL_UNSIGNED_BYTE, true, sizeof(QuadInst), offsetof(QuadInst, col));
-  attr(3, 1, GL_FLOAT, false, sizeof(QuadInst), offsetof(QuadInst, mode));
+  vbo_cap[0] = vbo_cap[1] = vbo_cap[2] = 0;
+  gl.GenBuffers(1, &ibo);
+  ibo_quads = 0;
+  for (int t = 0; t < kPrograms; ++t) {
+    gl.BindVertexArray(vao[t]);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo[array_of(t)]);
+    const int nattr = array_of(t) == 2 ? 4 : 3;
+    for (int a = 0; a < nattr; ++a) {
+      gl.EnableVertexAttribArray(a);
+    }
+    set_attributes(t, 0);
+  }
   gl.BindVertexArray(0);
 }
 
@@ -426,20 +467,47 @@ void Renderer::Impl::ensure_atlas(const std::string& font, int px) {
 void Renderer::Impl::flush() {
   const GlApi& gl = ctx->gl();
   const float W = static_cast<float>(ctx->width()), H = static_cast<float>(ctx->height());
-  gl.BindVertexArray(vao[0]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0]);
-  gl.BufferData(GL_ARRAY_BUFFER, disks.size() * sizeof(DiskInst), disks.empty() ? nullptr : disks.data(), GL_STREAM_DRAW);
-  gl.BindVertexArray(vao[1]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1]);
-  gl.BufferData(GL_ARRAY_BUFFER, segs.size() * sizeof(SegInst), segs.empty() ? nullptr : segs.data(), GL_STREAM_DRAW);
-  gl.BindVertexArray(vao[2]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[2]);
-  gl.BufferData(GL_ARRAY_BUFFER, quads.size() * sizeof(QuadInst), quads.empty() ? nullptr : quads.data(), GL_STREAM_DRAW);
-  for (int k = 0; k < 3; ++k) {
+  auto expand = [](const auto& items, auto& verts, int nv) {
+    verts.resize(items.size() * nv);
+    for (size_t i = 0; i < items.size(); ++i)
+      for (int k = 0; k < nv; ++k) verts[nv * i + k] = items[i];
+  };
+  expand(disks, disk_v, kVerts[0]);
+  expand(segs, seg_v, kVerts[1]);
+  expand(quads, quad_v, kVerts[2]);
+  // Buffers grow and are then updated in place: re-specifying them every frame would make the
+  // driver allocate (and the kernel fault in) fresh memory each time.
+  auto upload = [&](int a, size_t bytes, const void* data) {
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo[a]);
+    if (bytes > vbo_cap[a]) {
+      vbo_cap[a] = std::max<size_t>(bytes + bytes / 2, 4096);
+      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vbo_cap[a]), nullptr, GL_DYNAMIC_DRAW);
+    }
+    if (bytes) gl.BufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(bytes), data);
+  };
+  upload(0, disk_v.size() * sizeof(DiskInst), disk_v.data());
+  upload(1, seg_v.size() * sizeof(SegInst), seg_v.data());
+  upload(2, quad_v.size() * sizeof(QuadInst), quad_v.data());
+  const size_t need = std::max(segs.size(), quads.size());
+  if (need > ibo_quads) {
+    ibo_quads = std::max<size_t>(need + need / 2, 1024);
+    std::vector<uint32_t> idx(ibo_quads * 6);
+    for (size_t q = 0; q < ibo_quads; ++q) {
+      const uint32_t b = static_cast<uint32_t>(4 * q);
+      const uint32_t pattern[6] = {b, b + 1, b + 2, b + 2, b + 1, b + 3};
+      std::copy(pattern, pattern + 6, &idx[6 * q]);
+    }
+    for (int t : {kSegQuad, kTexQuad}) {  // the element buffer binding is VAO state
+      gl.BindVertexArray(vao[t]);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+    }
+    gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(uint32_t)), idx.data(), GL_STATIC_DRAW);
+  }
+  for (int k = 0; k < kPrograms; ++k) {
     gl.UseProgram(prog[k]);
     gl.Uniform2f(u_view[k], W, H);
   }
-  gl.UseProgram(prog[2]);
+  gl.UseProgram(prog[kTexQuad]);
   gl.Uniform1i(u_sampler, 0);
   gl.ActiveTexture(GL_TEXTURE0);
   int current = -1;
@@ -450,31 +518,16 @@ void Renderer::Impl::flush() {
       gl.BindVertexArray(vao[c.type]);
       current = c.type;
     }
-    if (c.type == 2) {
+    if (c.type == kTexQuad) {
       gl.BindTexture(GL_TEXTURE_2D, c.texture);
       auto [tw, th] = tex_size(c.texture);
       gl.Uniform2f(u_tex, static_cast<float>(tw), static_cast<float>(th));
     }
-    // Instanced draw from a base instance: offset the attribute pointers instead (GL 3.3 has no
-    // baseInstance), by re-pointing the VAO at the command's first instance.
-    const size_t stride = c.type == 0 ? sizeof(DiskInst) : c.type == 1 ? sizeof(SegInst) : sizeof(QuadInst);
-    gl.BindBuffer(GL_ARRAY_BUFFER, vbo[c.type]);
-    const size_t base = c.first * stride;
-    if (c.type == 0) {
-      gl.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(DiskInst, cx)));
-      gl.VertexAttribPointer(1, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride, reinterpret_cast<const void*>(base + offsetof(DiskInst, fill)));
-      gl.VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride, reinterpret_cast<const void*>(base + offsetof(DiskInst, line)));
-    } else if (c.type == 1) {
-      gl.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(SegInst, x0)));
-      gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(SegInst, hw)));
-      gl.VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride, reinterpret_cast<const void*>(base + offsetof(SegInst, col)));
-    } else {
-      gl.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(QuadInst, x0)));
-      gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(QuadInst, u0)));
-      gl.VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride, reinterpret_cast<const void*>(base + offsetof(QuadInst, col)));
-      gl.VertexAttribPointer(3, 1, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(base + offsetof(QuadInst, mode)));
-    }
-    gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(c.count));
+    if (c.type == kDiskQuad)
+      gl.DrawArrays(GL_TRIANGLES, static_cast<GLint>(c.first * 3), static_cast<GLsizei>(c.count * 3));
+    else
+      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(6 * c.count), GL_UNSIGNED_INT,
+                      reinterpret_cast<const void*>(c.first * 6 * sizeof(uint32_t)));
   }
   gl.BindVertexArray(0);
 }
@@ -482,6 +535,13 @@ void Renderer::Impl::flush() {
 // ------------------------------------------------------------------ the frame
 Image Renderer::render(const FrameSnapshot& s, const RenderOptions& opt, const FlowField* flow,
                        const SliderForceProfile* avg, FrameLayout* layout_out, RenderTimings* timings) {
+  Image img;
+  render_into(img, s, opt, flow, avg, layout_out, timings);
+  return img;
+}
+
+void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptions& opt, const FlowField* flow,
+                           const SliderForceProfile* avg, FrameLayout* layout_out, RenderTimings* timings) {
   opt.validate();
   const auto t_build = clock_type::now();
   const int W = opt.width, H = opt.height;
@@ -809,7 +869,7 @@ Image Renderer::render(const FrameSnapshot& s, const RenderOptions& opt, const F
   const double draw_ms = ms_since(t_draw);
 
   const auto t_read = clock_type::now();
-  Image img = I.ctx->read_rgba();
+  I.ctx->read_rgba(img);
   const double read_ms = ms_since(t_read);
 
   img.set_text("scene", s.scene_name);
@@ -822,7 +882,6 @@ Image Renderer::render(const FrameSnapshot& s, const RenderOptions& opt, const F
   img.set_text("backend", backend_name(opt.backend));
   if (layout_out) *layout_out = L;
   if (timings) *timings = {build_ms, draw_ms, read_ms};
-  return img;
 }
 
 Image render_frame(const FrameSnapshot& s, const RenderOptions& opt, const FlowField* streamlines,

@@ -128,6 +128,11 @@ class Renderer {
   Image render(const FrameSnapshot& s, const RenderOptions& opt, const FlowField* flow = nullptr,
                const SliderForceProfile* avg = nullptr, FrameLayout* layout = nullptr,
                RenderTimings* timings = nullptr);
+  // The same into an image whose memory is reused from frame to frame: the form for loops that
+  // write many frames (a fresh 1920x1080 image costs ~28 ms of page faults here).
+  void render_into(Image& out, const FrameSnapshot& s, const RenderOptions& opt, const FlowField* flow = nullptr,
+                   const SliderForceProfile* avg = nullptr, FrameLayout* layout = nullptr,
+                   RenderTimings* timings = nullptr);
   OffscreenContext* context();  // the current context (null before the first render)
 
  private:

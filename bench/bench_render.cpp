@@ -1,0 +1,101 @@
+#include "bench/bench_render.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "render/renderer.h"
+#include "render/synthetic.h"
+
+namespace ss {
+
+int bench_render(int grains, int width, int height, int frames, std::ostream& out) {
+  return bench_render(grains, width, height, frames, out, Backend::osmesa);
+}
+
+int bench_render(int grains, int width, int height, int frames, std::ostream& out, Backend backend) {
+  namespace fs = std::filesystem;
+  using clk = std::chrono::steady_clock;
+  auto ms = [](clk::time_point a, clk::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  if (grains <= 0 || width <= 0 || height <= 0 || frames <= 0) {
+    out << "bench render: grains, width, height and frames must be > 0\n";
+    return 1;
+  }
+  fs::path dir;
+  try {
+    SyntheticPileParams pp;
+    pp.grains = grains;
+    pp.aspect = static_cast<double>(width) / height;
+    FrameSnapshot s = synthetic_pile(pp);
+    s.scene_name = "bench render";
+    s.pressure_Pa = 61.3;
+    double xmin = 1e300, xmax = -1e300, ymin = 1e300;
+    for (size_t g = 0; g < s.grain_count(); ++g) {
+      xmin = std::min(xmin, s.x_m[g] - s.r_m[g]);
+      xmax = std::max(xmax, s.x_m[g] + s.r_m[g]);
+      ymin = std::min(ymin, s.y_m[g] - s.r_m[g]);
+    }
+    RenderOptions o;
+    o.layers = {"grains", "forces", "slider", "heap", "overlay"};
+    o.width = width;
+    o.height = height;
+    o.backend = backend;
+    o.camera = Camera::fixed(xmin, ymin, xmax - xmin);
+    dir = fs::temp_directory_path() / ("sandslider_bench_render_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+
+    Renderer r;
+    FrameLayout L;
+    RenderTimings t;
+    const auto c0 = clk::now();
+    r.render(s, o, nullptr, nullptr, &L, &t);  // warm-up: context, shaders, glyph atlas
+    const double first_ms = ms(c0, clk::now());
+    size_t in_view = 0;
+    for (size_t g = 0; g < s.grain_count(); ++g)
+      in_view += !s.fixed[g];
+    out << "bench render: " << in_view << " grains, " << L.chains_drawn << " force chains drawn, " << width << "x" << height
+        << ", " << frames << " frames, backend " << backend_name(backend) << " (" << r.context()->renderer_string() << ")\n";
+    out << "first frame (context + shaders + atlas): " << first_ms << " ms\n";
+    std::vector<double> render_ms, read_ms, png_ms;
+    size_t png_bytes = 0;
+    Image img;
+    for (int f = 0; f < frames; ++f) {
+      s.time_s = 0.01 * f;
+      r.render_into(img, s, o, nullptr, nullptr, &L, &t);
+      const auto p0 = clk::now();
+      const fs::path file = dir / ("frame_" + std::to_string(f) + ".png");
+      write_png(file.string(), img);
+      png_ms.push_back(ms(p0, clk::now()));
+      png_bytes = fs::file_size(file);
+      render_ms.push_back(t.build_ms + t.draw_ms);
+      read_ms.push_back(t.readback_ms);
+      char line[160];
+      std::snprintf(line, sizeof line, "frame %3d: render %7.2f ms (build %6.2f, draw %6.2f)  readback %6.2f ms  png %6.2f ms\n", f,
+                    t.build_ms + t.draw_ms, t.build_ms, t.draw_ms, t.readback_ms, png_ms.back());
+      out << line;
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const double mr = median(render_ms), mb = median(read_ms), mp = median(png_ms);
+    char line[200];
+    std::snprintf(line, sizeof line, "median: render %.2f ms  readback %.2f ms  png %.2f ms (%zu bytes)\n", mr, mb, mp, png_bytes);
+    out << line;
+    std::snprintf(line, sizeof line, "ms_per_frame=%.2f target_ms=100\n", mr + mb + mp);
+    out << line;
+    fs::remove_all(dir);
+    return 0;
+  } catch (const std::exception& e) {
+    out << "bench render: error: " << e.what() << "\n";
+    std::error_code ec;
+    if (!dir.empty()) fs::remove_all(dir, ec);
+    return 1;
+  }
+}
+
+}  // namespace ss
