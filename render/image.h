@@ -41,8 +41,13 @@ struct ImageIoError : std::runtime_error {
 };
 
 struct PngWriteOptions {
-  int zlib_level = 1;        // 0..9; 1 is ~5x faster than zlib's default 6 for ~20 % more bytes
+  int zlib_level = 1;        // 0..9; 1 is ~3x faster than zlib's default 6, and on our frames
+                             // (flat colours, no filter) no bigger
   bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster)
+  // Deflate in this many threads (strips of rows, each its own deflate stream ended by a sync
+  // flush, joined into one zlib stream as pigz does; libpng writes the chunks). 0 = the number of
+  // cores (at most 4); 1 = libpng's own single-threaded deflate.
+  int threads = 0;
 };
 
 // Encodes the image (and its text chunks) to PNG bytes in memory. The second form reuses out's

@@ -27,18 +27,21 @@ Image pattern(int w, int h, bool alpha) {
 }  // namespace
 
 TEST(Png, RoundTripWithTextChunks) {
+  for (int threads : {1, 2, 3})
   for (bool alpha : {false, true}) {
-    Image img = pattern(37, 21, alpha);  // odd width: no row padding assumptions
+    Image img = pattern(37, 53, alpha);  // odd width: no row padding assumptions
     img.set_text("scene", "unit test");
     img.set_text("time_s", "0.125");
     img.set_text("x_mm", "12.5");
     img.set_text("version", SANDSLIDER_VERSION);
     const fs::path p = temp_dir() / (alpha ? "rgba.png" : "rgb.png");
-    write_png(p.string(), img);
+    PngWriteOptions o;
+    o.threads = threads;  // 1: libpng's deflate; 2, 3: strips deflated in parallel
+    write_png(p.string(), img, o);
     EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
     Image back = read_png(p.string());
     ASSERT_EQ(back.width, 37);
-    ASSERT_EQ(back.height, 21);
+    ASSERT_EQ(back.height, 53);
     EXPECT_EQ(back.rgba, img.rgba);
     EXPECT_EQ(back.text_value("scene"), "unit test");
     EXPECT_EQ(back.text_value("time_s"), "0.125");
