@@ -1,6 +1,10 @@
 // sandslider run SCENE.toml [--out DIR] [--set section.key=value ...]
 // Drags the slider over the bed and writes DIR/signals.csv, DIR/topography.csv, DIR/summary.json.
+#include <atomic>
 #include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -15,18 +19,46 @@ namespace ss::app {
 
 namespace {
 struct RunArgs {
-  std::string scene, out, cache;
+  std::string scene, out, cache, resume;
   std::vector<std::string> set;
   bool quiet = false;
 };
 
-void run_run(const RunArgs& a) {
+std::atomic<bool> g_stop{false};
+void on_run_signal(int) { g_stop.store(true); }
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+void run_run(RunArgs a) {
+  // --resume DIR: the scene and overrides come from the checkpoint
+  nlohmann::json resume_header;
+  const std::string checkpoint = (a.resume.empty() ? std::string() : a.resume + "/checkpoint.state");
+  if (!a.resume.empty()) {
+    try {
+      resume_header = read_state_header(checkpoint);
+    } catch (const StateFileError& e) {
+      fail(kBadInput, e.what());
+    }
+    if (!a.scene.empty() || !a.set.empty())
+      fail(kUsage, "--resume takes the scene and its --set overrides from " + checkpoint + "; give neither");
+    a.scene = resume_header.value("scene_file", std::string());
+    a.set = resume_header.value("overrides", std::vector<std::string>());
+    if (a.out.empty()) a.out = a.resume;
+  }
+  if (a.scene.empty()) fail(kUsage, "run: a scene file is required (or --resume DIR)");
   Scene scene;
   try {
     scene = load_scene(a.scene, a.set);
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
   }
+  const std::string scene_text = file_text(a.scene);
+  if (!a.resume.empty() && resume_header.value("scene_text", std::string()) != scene_text)
+    fail(kBadInput, a.scene + ": the scene file changed since the checkpoint " + checkpoint +
+                        " was written; a resumed run must use the same scene");
   const std::string out = a.out.empty() ? "out/" + scene.name : a.out;
   try {
     make_out_dir(out);
@@ -36,18 +68,24 @@ void run_run(const RunArgs& a) {
   std::unique_ptr<Experiment> ex;
   Progress bed_progress("bed", a.quiet);
   try {
-    ex = std::make_unique<Experiment>(scene);
-    std::cerr << "sandslider run: scene " << scene.path << ": l = " << scene.slider.length_m * 1e3
-              << " mm, m = " << scene.slider.mass_kg * 1e3 << " g, P = " << scene.pressure_Pa() << " Pa, alpha = "
-              << scene.slider.front_angle_deg << " deg, push (" << scene.slider.push_dx_m * 1e3 << ", "
-              << scene.slider.push_dy_m * 1e3 << ") mm, v = " << scene.drive.speed_m_s * 1e3 << " mm/s, track "
-              << scene.run.distance_m * 1e3 << " mm; dt = " << ex->world().dt() << " s = " << scene.run.dt_over_tc
-              << " t_c (t_c = " << ex->world().tc_min() << " s)" << std::endl;
-    BedOptions bo;
-    bo.cache_dir = a.cache;
-    ex->prepare(bo, bed_progress.fn());
-    if (ex->bed().from_cache)
-      std::cerr << "sandslider run: bed from the cache " << ex->bed().file << std::endl;
+    if (!a.resume.empty()) {
+      ex = Experiment::resume(scene, checkpoint);
+      std::cerr << "sandslider run: resuming " << scene.name << " from " << checkpoint << " at x = "
+                << ex->travel_m() * 1e3 << " mm" << std::endl;
+    } else {
+      ex = std::make_unique<Experiment>(scene);
+      std::cerr << "sandslider run: scene " << scene.path << ": l = " << scene.slider.length_m * 1e3
+                << " mm, m = " << scene.slider.mass_kg * 1e3 << " g, P = " << scene.pressure_Pa() << " Pa, alpha = "
+                << scene.slider.front_angle_deg << " deg, push (" << scene.slider.push_dx_m * 1e3 << ", "
+                << scene.slider.push_dy_m * 1e3 << ") mm, v = " << scene.drive.speed_m_s * 1e3 << " mm/s, track "
+                << scene.run.distance_m * 1e3 << " mm; dt = " << ex->world().dt() << " s = " << scene.run.dt_over_tc
+                << " t_c (t_c = " << ex->world().tc_min() << " s)" << std::endl;
+      BedOptions bo;
+      bo.cache_dir = a.cache;
+      ex->prepare(bo, bed_progress.fn());
+      if (ex->bed().from_cache)
+        std::cerr << "sandslider run: bed from the cache " << ex->bed().file << std::endl;
+    }
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
   } catch (const StateFileError& e) {
@@ -61,8 +99,26 @@ void run_run(const RunArgs& a) {
                            [&frames](const World& w, const Slider& s, double x) { frames.frame(w, s, x); });
   Progress progress("run", a.quiet);
   ExperimentResult res;
+  g_stop.store(false);
+  std::signal(SIGINT, on_run_signal);
+  std::signal(SIGTERM, on_run_signal);
+  ex->set_stop_flag(&g_stop);
   try {
     res = ex->run(progress.fn());
+    if (ex->interrupted()) {
+      // stopped at a step boundary: keep a checkpoint and the signals so far
+      try {
+        ex->save_checkpoint(out + "/checkpoint.state",
+                            {{"scene_file", std::filesystem::absolute(a.scene).string()}, {"overrides", a.set}, {"scene_text", scene_text}});
+        write_signals_csv(out + "/signals.csv", res.signals);
+      } catch (const std::exception& e) {
+        fail(kOutput, std::string("interrupted, and the checkpoint could not be written: ") + e.what());
+      }
+      std::cerr << "sandslider run: interrupted at x = " << ex->travel_m() * 1e3 << " mm; checkpoint in " << out
+                << "/checkpoint.state, signals so far in " << out << "/signals.csv; continue with: sandslider run --resume "
+                << out << std::endl;
+      std::exit(130);
+    }
   } catch (const SimulationError& e) {
     // keep what was measured: the signals so far and the last good state
     try {
@@ -78,6 +134,7 @@ void run_run(const RunArgs& a) {
     write_signals_csv(out + "/signals.csv", res.signals);
     write_topography_csv(out + "/topography.csv", res.topography, res.floor);
     write_text_atomic(out + "/summary.json", res.summary.dump(2) + "\n");
+    if (!a.resume.empty()) std::filesystem::remove(checkpoint);
   } catch (const std::exception& e) {
     fail(kOutput, e.what());
   }
@@ -100,7 +157,9 @@ void run_run(const RunArgs& a) {
 void add_run_command(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* c = app.add_subcommand("run", "Drag the slider over the bed; write signals.csv, topography.csv, summary.json");
-  c->add_option("scene", args->scene, "scene file (TOML)")->required();
+  c->add_option("scene", args->scene, "scene file (TOML)");
+  c->add_option("--resume", args->resume,
+                "continue an interrupted run from DIR/checkpoint.state (Ctrl-C or SIGTERM writes it)");
   c->add_option("--out,-o", args->out, "output folder (default: out/<scene name>)");
   c->add_option("--set", args->set, "override a scene key: section.key=value (repeatable)");
   c->add_option("--cache", args->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");

@@ -1,11 +1,13 @@
 #include "physics/experiment.h"
 
+#include <atomic>
 #include <chrono>
 #include <limits>
 #include <cmath>
 #include <sstream>
 
 #include "physics/rigid_world.h"
+#include "physics/state_io.h"
 #include "physics/surface.h"
 
 namespace ss {
@@ -129,50 +131,73 @@ SignalRow Experiment::sample() const {
   return r;
 }
 
+void Experiment::begin_drive_loop() {
+  const Scene& s = scene_;
+  const double t_end = s.drive.speed_m_s > 0 ? s.run.distance_m / s.drive.speed_m_s : 0.0;
+  loop_.steps = static_cast<uint64_t>(std::ceil(t_end / world_->dt()));
+  loop_.k = 0;
+  loop_.step0 = world_->grains.step;
+  loop_.signals.clear();
+  loop_.signals.push_back(sample());
+  loop_.next_signal = s.run.signal_every_m;
+  loop_.next_frame = 0.0;
+  loop_.active_sum = 0;
+  loop_.active_n = 0;
+  loop_.wall = 0;
+  loop_.started = true;
+}
+
 ExperimentResult Experiment::run(const ProgressFn& progress) {
   const Scene& s = scene_;
   const double d = s.grains.diameter_m;
   ExperimentResult res;
   World& w = *world_;
-  const double t_end = s.drive.speed_m_s > 0 ? s.run.distance_m / s.drive.speed_m_s : 0.0;
-  const uint64_t steps = static_cast<uint64_t>(std::ceil(t_end / w.dt()));
+  if (!loop_.started) begin_drive_loop();
   const double t0 = now_s();
-  const uint64_t step0 = w.grains.step;
-  double next_signal = 0.0, next_frame = 0.0;
-  double active_sum = 0;
-  uint64_t active_n = 0;
-  res.signals.push_back(sample());
-  next_signal = s.run.signal_every_m;
-  if (on_frame_ && frame_every_m_ > 0) {
+  const uint64_t k_first = loop_.k;
+  if (on_frame_ && frame_every_m_ > 0 && loop_.k == 0 && loop_.next_frame == 0.0) {
     on_frame_(w, *slider_, 0.0);
-    next_frame = frame_every_m_;
+    loop_.next_frame = frame_every_m_;
   }
   const uint64_t report = 2000;
-  for (uint64_t k = 0; k < steps; ++k) {
+  interrupted_ = false;
+  for (; loop_.k < loop_.steps; ++loop_.k) {
+    if (stop_ && stop_->load(std::memory_order_relaxed)) {
+      interrupted_ = true;
+      break;
+    }
+    const uint64_t k = loop_.k;
     w.step();
     const double drive_x = slider_->drive_v * slider_->drive_t;
-    if (drive_x >= next_signal) {
-      res.signals.push_back(sample());
-      next_signal += s.run.signal_every_m;
+    if (drive_x >= loop_.next_signal) {
+      loop_.signals.push_back(sample());
+      loop_.next_signal += s.run.signal_every_m;
     }
-    if (on_frame_ && frame_every_m_ > 0 && drive_x >= next_frame) {
+    if (on_frame_ && frame_every_m_ > 0 && drive_x >= loop_.next_frame) {
       on_frame_(w, *slider_, travel_m());
-      next_frame += frame_every_m_;
+      loop_.next_frame += frame_every_m_;
     }
     if (k % 64 == 0) {
-      active_sum += static_cast<double>(w.grains.active_list.size());
-      ++active_n;
+      loop_.active_sum += static_cast<double>(w.grains.active_list.size());
+      ++loop_.active_n;
     }
     if (progress && k % report == 0) {
       const double el = now_s() - t0;
       std::ostringstream os;
       os.precision(3);
       os << "x = " << travel_m() * 1e3 << " mm, " << w.grains.active_list.size() << " active grains, "
-         << (el > 0 ? active_sum / std::max<uint64_t>(1, active_n) * double(k) / el : 0.0) << " grain-steps/s";
-      progress(double(k) / double(steps), os.str());
+         << (el > 0 ? loop_.active_sum / std::max<uint64_t>(1, loop_.active_n) * double(k - k_first) / el : 0.0)
+         << " grain-steps/s";
+      progress(double(k) / double(std::max<uint64_t>(1, loop_.steps)), os.str());
     }
   }
-  const double wall = now_s() - t0;
+  loop_.wall += now_s() - t0;
+  res.signals = loop_.signals;
+  if (interrupted_) return res;
+  const double wall = loop_.wall;
+  const double active_sum = loop_.active_sum;
+  const uint64_t active_n = loop_.active_n;
+  const uint64_t step0 = loop_.step0;
 
   // the wake: from the rear corner's start to its present position, minus a few d
   double rx, ry;
@@ -255,6 +280,99 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   j["version"] = SANDSLIDER_VERSION;
   res.summary = j;
   return res;
+}
+
+}  // namespace ss
+
+namespace ss {
+
+namespace {
+nlohmann::json row_to_json(const SignalRow& r) {
+  return nlohmann::json::array({r.x_m, r.t_s, r.y_minus_y0_m, r.theta_rad, r.h_rear_minus_h0_m,
+                                r.rear_bottom_minus_h0_m, r.heap_grains, r.pull_force_N, r.drive_x_m, r.vx_m_s,
+                                r.touching_bottom, r.touching_front, r.touching_rear, r.rear_corner_touching,
+                                r.active_grains, r.max_overlap_over_d});
+}
+SignalRow row_from_json(const nlohmann::json& a) {
+  SignalRow r;
+  r.x_m = a.at(0);
+  r.t_s = a.at(1);
+  r.y_minus_y0_m = a.at(2);
+  r.theta_rad = a.at(3);
+  r.h_rear_minus_h0_m = a.at(4);
+  r.rear_bottom_minus_h0_m = a.at(5);
+  r.heap_grains = a.at(6);
+  r.pull_force_N = a.at(7);
+  r.drive_x_m = a.at(8);
+  r.vx_m_s = a.at(9);
+  r.touching_bottom = a.at(10);
+  r.touching_front = a.at(11);
+  r.touching_rear = a.at(12);
+  r.rear_corner_touching = a.at(13);
+  r.active_grains = a.at(14);
+  r.max_overlap_over_d = a.at(15);
+  return r;
+}
+}  // namespace
+
+void Experiment::save_checkpoint(const std::string& path, const nlohmann::json& extra) const {
+  nlohmann::json h = extra;
+  h["kind"] = "checkpoint";
+  h["scene"] = scene_.name;
+  h["experiment"] = {{"y0_m", y0_},
+                     {"x_start_m", x_start_},
+                     {"rear_start_m", rear_start_},
+                     {"h0_surface_m", h0_surface_},
+                     {"initial_surface_m", initial_surface_},
+                     {"bed", bed_.to_json()},
+                     {"loop",
+                      {{"started", loop_.started},
+                       {"steps", loop_.steps},
+                       {"k", loop_.k},
+                       {"step0", loop_.step0},
+                       {"next_signal", loop_.next_signal},
+                       {"next_frame", loop_.next_frame},
+                       {"active_sum", loop_.active_sum},
+                       {"active_n", loop_.active_n},
+                       {"wall", loop_.wall}}}};
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : loop_.signals) rows.push_back(row_to_json(r));
+  h["experiment"]["signals"] = rows;
+  save_state(*world_, path, h);
+}
+
+std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string& path, nlohmann::json* header) {
+  auto ex = std::make_unique<Experiment>(s);
+  auto slider = std::make_unique<Slider>(s, s.contact);
+  ex->slider_ = slider.get();
+  ex->world_->tools.push_back(std::move(slider));
+  nlohmann::json h = load_state(*ex->world_, path);
+  if (h.value("kind", std::string()) != "checkpoint")
+    throw StateFileError(path + ": not a run checkpoint (kind \"" + h.value("kind", std::string()) + "\")");
+  try {
+    const auto& e = h.at("experiment");
+    ex->y0_ = e.at("y0_m");
+    ex->x_start_ = e.at("x_start_m");
+    ex->rear_start_ = e.at("rear_start_m");
+    ex->h0_surface_ = e.at("h0_surface_m");
+    ex->initial_surface_ = e.at("initial_surface_m").get<std::vector<double>>();
+    ex->bed_ = BedInfo::from_json(e.at("bed"));
+    const auto& l = e.at("loop");
+    ex->loop_.started = l.at("started");
+    ex->loop_.steps = l.at("steps");
+    ex->loop_.k = l.at("k");
+    ex->loop_.step0 = l.at("step0");
+    ex->loop_.next_signal = l.at("next_signal");
+    ex->loop_.next_frame = l.at("next_frame");
+    ex->loop_.active_sum = l.at("active_sum");
+    ex->loop_.active_n = l.at("active_n");
+    ex->loop_.wall = l.at("wall");
+    for (const auto& r : e.at("signals")) ex->loop_.signals.push_back(row_from_json(r));
+  } catch (const nlohmann::json::exception& err) {
+    throw StateFileError(path + ": checkpoint header incomplete: " + err.what());
+  }
+  if (header) *header = h;
+  return ex;
 }
 
 }  // namespace ss

@@ -7,6 +7,7 @@
 // corner: x = x_bin - (rear corner's x at the start), so that it starts at zero at x = 0.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -57,8 +58,18 @@ class Experiment {
     frame_every_m_ = every_m;
     on_frame_ = std::move(fn);
   }
-  // The drive over the track; then the wake is measured and analysed.
+  // The drive over the track; then the wake is measured and analysed. When the stop flag is
+  // raised the loop ends at a step boundary: interrupted() is true and only the signals so far
+  // are returned; save_checkpoint() then keeps everything needed to continue.
   ExperimentResult run(const ProgressFn& progress);
+  void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
+  bool interrupted() const { return interrupted_; }
+
+  // Checkpoint: the world (grains, lists, histories, slider) and the experiment's own state,
+  // so that a resumed run ends bitwise identical to one never interrupted.
+  void save_checkpoint(const std::string& path, const nlohmann::json& extra) const;
+  // Rebuilds the experiment of `s` from a checkpoint; returns the checkpoint's header.
+  static std::unique_ptr<Experiment> resume(const Scene& s, const std::string& path, nlohmann::json* header = nullptr);
 
   World& world() { return *world_; }
   Slider& slider() { return *slider_; }
@@ -69,6 +80,18 @@ class Experiment {
  private:
   SignalRow sample() const;
   int heap_count() const;
+  void begin_drive_loop();
+
+  // the drive loop's own state (saved in checkpoints)
+  struct Loop {
+    bool started = false;
+    uint64_t steps = 0, k = 0, step0 = 0;
+    double next_signal = 0, next_frame = 0, active_sum = 0, wall = 0;
+    uint64_t active_n = 0;
+    std::vector<SignalRow> signals;
+  } loop_;
+  const std::atomic<bool>* stop_ = nullptr;
+  bool interrupted_ = false;
 
   Scene scene_;
   std::unique_ptr<World> world_;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -210,6 +211,81 @@ void Slider::first_half(World& w, double dt) {
 }
 
 void Slider::on_rebuild(World&) { pairs_valid_ = false; }
+
+namespace {
+template <class T>
+void put(std::string& o, const T& v) {
+  o.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void get(const std::string& in, size_t& pos, T& v) {
+  if (pos + sizeof(T) > in.size()) throw std::runtime_error("slider state truncated");
+  std::memcpy(&v, in.data() + pos, sizeof(T));
+  pos += sizeof(T);
+}
+}  // namespace
+
+void Slider::save(std::string& o) const {
+  const uint32_t magic = 0x534C4452;  // "SLDR"
+  put(o, magic);
+  put<uint64_t>(o, disks_.size());
+  for (double v : {x, y, theta, vx, vy, omega, drive_x0, drive_v, drive_t, pull_force_N, grain_fx, grain_fy,
+                   grain_torque, fixed_y_, gravity_})
+    put(o, v);
+  put<uint8_t>(o, driving);
+  put<uint8_t>(o, pairs_valid_);
+  put<uint8_t>(o, rear_corner_touching);
+  for (int v : {touching_bottom, touching_front, touching_rear}) put<int32_t>(o, v);
+  for (size_t k = 0; k < disks_.size(); ++k) {
+    put(o, disk_fx[k]);
+    put(o, disk_fy[k]);
+    put(o, ref_x_.empty() ? 0.0 : ref_x_[k]);
+    put(o, ref_y_.empty() ? 0.0 : ref_y_[k]);
+  }
+  put<uint64_t>(o, pairs_.size());
+  for (const auto& p : pairs_) put(o, p);
+}
+
+void Slider::load(const std::string& in) {
+  size_t pos = 0;
+  uint32_t magic = 0;
+  get(in, pos, magic);
+  if (magic != 0x534C4452) throw std::runtime_error("not a slider state");
+  uint64_t n = 0;
+  get(in, pos, n);
+  if (n != disks_.size())
+    throw std::runtime_error("slider state has " + std::to_string(n) + " disks, the scene's slider " +
+                             std::to_string(disks_.size()));
+  for (double* v : {&x, &y, &theta, &vx, &vy, &omega, &drive_x0, &drive_v, &drive_t, &pull_force_N, &grain_fx,
+                    &grain_fy, &grain_torque, &fixed_y_, &gravity_})
+    get(in, pos, *v);
+  uint8_t b = 0;
+  get(in, pos, b);
+  driving = b;
+  get(in, pos, b);
+  pairs_valid_ = b;
+  get(in, pos, b);
+  rear_corner_touching = b;
+  for (int* v : {&touching_bottom, &touching_front, &touching_rear}) {
+    int32_t t = 0;
+    get(in, pos, t);
+    *v = t;
+  }
+  ref_x_.resize(n);
+  ref_y_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    get(in, pos, disk_fx[k]);
+    get(in, pos, disk_fy[k]);
+    get(in, pos, ref_x_[k]);
+    get(in, pos, ref_y_[k]);
+  }
+  uint64_t np = 0;
+  get(in, pos, np);
+  if (np > in.size()) throw std::runtime_error("slider state: bad pair count");
+  pairs_.resize(np);
+  for (auto& p : pairs_) get(in, pos, p);
+  update_disks();
+}
 
 void Slider::rebuild_pairs(const World& w) {
   const GrainState& g = w.grains;

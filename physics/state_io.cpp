@@ -151,6 +151,8 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
     s.put_vec(g.active);
     s.put<double>(w.region.xlo);
     s.put<double>(w.region.xhi);
+    s.put<double>(w.neighbors.built_region.xlo);
+    s.put<double>(w.neighbors.built_region.xhi);
     section("NREF", s.buf);
   }
   {
@@ -168,6 +170,17 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
       s.put_vec(v);
     }
     section("WALL", s.buf);
+  }
+  if (!w.tools.empty()) {
+    Writer s;
+    s.put<uint64_t>(w.tools.size());
+    for (const auto& t : w.tools) {
+      std::string b;
+      t->save(b);
+      s.put<uint64_t>(b.size());
+      s.buf += b;
+    }
+    section("TOOL", s.buf);
   }
   {
     Writer s;
@@ -212,7 +225,8 @@ nlohmann::json load_state(World& w, const std::string& path) {
   std::vector<NeighborList::SavedPair> pairs;
   std::vector<double> xr, yr;
   std::vector<uint8_t> active;
-  double rxlo = 1, rxhi = 0;
+  double rxlo = 1, rxhi = 0, bxlo = 1, bxhi = 0;
+  std::vector<std::string> tool_state;
   std::vector<WallEntry> wall[2];
   bool seen_end = false;
   size_t n = 0;
@@ -245,6 +259,8 @@ nlohmann::json load_state(World& w, const std::string& path) {
       active = r.get_vec<uint8_t>(n);
       rxlo = r.get<double>();
       rxhi = r.get<double>();
+      bxlo = r.get<double>();
+      bxhi = r.get<double>();
     } else if (tname == "HIST") {
       const uint64_t k = r.get<uint64_t>();
       r.pos -= sizeof(uint64_t);
@@ -256,6 +272,14 @@ nlohmann::json load_state(World& w, const std::string& path) {
         const uint64_t k = r.get<uint64_t>();
         r.pos -= sizeof(uint64_t);
         wall[side] = r.get_vec<WallEntry>(k);
+      }
+    } else if (tname == "TOOL") {
+      const uint64_t k = r.get<uint64_t>();
+      for (uint64_t t = 0; t < k; ++t) {
+        const uint64_t len = r.get<uint64_t>();
+        if (r.pos + len > payload.size()) r.fail("tool state longer than its section");
+        tool_state.push_back(payload.substr(r.pos, len));
+        r.pos += len;
       }
     } else if (tname == "TIME") {
       g.time_s = r.get<double>();
@@ -273,18 +297,28 @@ nlohmann::json load_state(World& w, const std::string& path) {
   w.neighbors.set_histories(pairs);
   w.neighbors.x_ref = std::move(xr);
   w.neighbors.y_ref = std::move(yr);
-  w.region = ActiveRegion{rxlo, rxhi};
+  if (tool_state.size() != w.tools.size())
+    throw StateFileError(path + ": the file holds the state of " + std::to_string(tool_state.size()) +
+                         " tool(s), the scene has " + std::to_string(w.tools.size()));
   for (int side = 0; side < 2; ++side) {
     w.wall_hist[side].clear();
     for (const auto& e : wall[side]) w.wall_hist[side][e.i] = e.h;
   }
   // Exact continuation: rebuild the list the saved run had, keep the saved forces.
   std::vector<double> fx = w.grains.fx, fy = w.grains.fy, tq = w.grains.tq;
-  w.neighbors.rebuild_from_reference(w.grains, w.region);
+  // the list exactly as the saved run built it: from its reference positions and its build region
+  w.neighbors.rebuild_from_reference(w.grains, ActiveRegion{bxlo, bxhi});
+  w.region = ActiveRegion{rxlo, rxhi};
   w.grains.fx = std::move(fx);
   w.grains.fy = std::move(fy);
   w.grains.tq = std::move(tq);
-  for (auto& t : w.tools) t->on_rebuild(w);
+  for (size_t t = 0; t < w.tools.size(); ++t) {
+    try {
+      w.tools[t]->load(tool_state[t]);
+    } catch (const std::exception& e) {
+      throw StateFileError(path + ": tool " + std::to_string(t) + ": " + e.what());
+    }
+  }
   w.find_wall_candidates();
   return header;
 }

@@ -5,8 +5,9 @@
 //   magic "SANDSLIDER-STATE" (16 bytes) | u32 format version | u32 header length | header JSON
 //   then sections: u32 tag | u64 payload bytes | payload | u64 FNV-1a of the payload
 //
-// Sections: "GRNS" grain arrays, "NREF" reference positions + active flags + region,
-// "HIST" pair histories, "WALL" wall histories, "TIME" time and step, "END " (empty).
+// Sections: "GRNS" grain arrays, "NREF" reference positions + active flags + the region now and
+// at the last list build, "HIST" pair histories, "WALL" wall histories, "TOOL" each tool's own
+// state (its Tool::save bytes, in order), "TIME" time and step, "END " (empty).
 // A truncated or corrupted file is reported with the file, the section and the byte offset.
 #pragma once
 
@@ -18,7 +19,7 @@ namespace ss {
 
 class World;
 
-constexpr uint32_t kStateFormatVersion = 1;
+constexpr uint32_t kStateFormatVersion = 2;
 
 struct StateFileError : std::runtime_error {
   using std::runtime_error::runtime_error;

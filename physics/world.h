@@ -37,6 +37,9 @@ class Tool {
   // true if the tool moved far enough that the neighbour candidates must be rebuilt
   virtual bool needs_rebuild(const World&) const { return false; }
   virtual void on_rebuild(World&) {}
+  // Its whole state as bytes, for checkpoints (continuation must be bitwise identical).
+  virtual void save(std::string& out) const = 0;
+  virtual void load(const std::string& in) = 0;  // throws std::runtime_error on a bad size
 };
 
 // Raised when the state blows up; the message names the grain, the step and the values.
