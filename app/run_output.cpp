@@ -1,10 +1,16 @@
 #include "app/run_output.h"
 
 #include <cmath>
+#include <memory>
+#include <set>
 #include <cstdio>
 #include <sstream>
 
 #include "app/common.h"
+#include "physics/coarse_grain.h"
+#include "physics/snapshot_build.h"
+#include "render/renderer.h"
+#include "render/video.h"
 
 namespace ss::app {
 
@@ -30,14 +36,65 @@ void write_topography_csv(const std::string& path, const Signal& topo, const Sig
   write_text_atomic(path, os.str());
 }
 
-// Frames: until the renderer is wired in, frames are refused by name rather than silently skipped.
-struct FrameWriter::Impl {};
+// Frames: the renderer draws each snapshot into a reused image, written as
+// DIR/frames/frame_NNNNN.png (atomically), with scene, time, x and version in PNG text chunks.
+// Streamlines and slider force arrows are time averages over the frames so far.
+struct FrameWriter::Impl {
+  Renderer renderer;
+  RenderOptions opt;
+  Image image;
+  std::unique_ptr<FlowField> flow;
+  SliderForceProfile forces;
+  std::unique_ptr<VideoWriter> video;
+};
 
-FrameWriter::FrameWriter(const Scene& s, std::string out_dir) : scene_(s), out_(std::move(out_dir)) {}
-FrameWriter::~FrameWriter() { delete impl_; }
-void FrameWriter::frame(const World&, const Slider&, double) {
-  fail(kBadInput, scene_.path + ": [output] frames_every_mm > 0: frames are not available in this build yet");
+FrameWriter::FrameWriter(const Scene& s, std::string out_dir) : scene_(s), out_(std::move(out_dir)) {
+  if (s.output.frames_every_m <= 0) return;
+  impl_ = new Impl;
+  auto& o = impl_->opt;
+  o.layers = std::set<std::string>(s.output.layers.begin(), s.output.layers.end());
+  o.width = s.output.width_px;
+  o.height = s.output.height_px;
+  o.camera = Camera::follow(s.output.view_width_m);
+  o.validate();
+  if (o.layers.count("streamlines")) {
+    FlowFieldParams fp;
+    fp.x_min_m = -0.55 * s.output.view_width_m;
+    fp.x_max_m = 0.55 * s.output.view_width_m;
+    fp.y_min_m = 0.0;
+    fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m;
+    fp.cell_m = 0.5 * s.grains.diameter_m;
+    fp.kernel_width_m = 0.5 * s.grains.diameter_m;
+    impl_->flow = std::make_unique<FlowField>(fp);
+  }
+  make_out_dir(out_ + "/frames");
+  if (s.output.video)
+    impl_->video = std::make_unique<VideoWriter>(out_ + "/video.mp4", o.width, o.height, s.output.fps, VideoOptions{});
 }
-void FrameWriter::finish() {}
+
+FrameWriter::~FrameWriter() { delete impl_; }
+
+void FrameWriter::frame(const World& w, const Slider& sl, double x_m) {
+  if (!impl_) return;
+  const double half = 0.6 * scene_.output.view_width_m;
+  const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
+  if (impl_->flow) impl_->flow->accumulate(snap);
+  if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
+  impl_->renderer.render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
+  Image& img = impl_->image;
+  img.set_text("scene", scene_.name);
+  img.set_text("time_s", std::to_string(snap.time_s));
+  img.set_text("x_mm", std::to_string(x_m * 1e3));
+  img.set_text("version", SANDSLIDER_VERSION);
+  char name[32];
+  std::snprintf(name, sizeof name, "/frames/frame_%05d.png", count_);
+  write_png(out_ + name, img);
+  if (impl_->video) impl_->video->add(img);
+  ++count_;
+}
+
+void FrameWriter::finish() {
+  if (impl_ && impl_->video) impl_->video->finish();
+}
 
 }  // namespace ss::app
