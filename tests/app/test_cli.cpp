@@ -147,3 +147,29 @@ TEST(Cli, RunWritesSignalsTopographyAndSummary) {
 }
 
 }  // namespace
+
+namespace {
+TEST(Cli, RunWritesFramesAndAVideoWhenTheSceneAsks) {
+  const fs::path d = tmpdir("frames");
+  const std::string scene = (d / "tiny.toml").string();
+  std::ofstream(scene) << "[bed]\nlength_mm = 50\nthickness_mm = 3\n[contact]\nkn_N_per_m = 100\n"
+                          "[slider]\nlength_mm = 8\nmass_g = 0.0102\n[run]\ndistance_mm = 3\nrest_time_s = 0.02\n"
+                          "[window]\nahead_mm = 5\nbehind_mm = 6\n"
+                          "[output]\nframes_every_mm = 1\nvideo = true\nwidth_px = 320\nheight_px = 180\n"
+                          "view_width_mm = 20\nlayers = [\"grains\", \"slider\", \"forces\", \"heap\", \"overlay\"]\n";
+  const Result r = sh("run " + scene + " --out " + (d / "out").string() + " --cache " + (d / "cache").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  int frames = 0;
+  for (const auto& e : fs::directory_iterator(d / "out" / "frames")) frames += e.path().extension() == ".png";
+  EXPECT_EQ(frames, 4);  // x = 0, 1, 2, 3 mm
+  ASSERT_TRUE(fs::exists(d / "out" / "video.mp4"));
+  const std::string probe = "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                            "stream=codec_name,width,height,nb_read_frames -of csv=p=0 " +
+                            (d / "out" / "video.mp4").string();
+  FILE* p = popen(probe.c_str(), "r");
+  char buf[256] = {0};
+  const size_t n = fread(buf, 1, sizeof buf - 1, p);
+  pclose(p);
+  EXPECT_EQ(std::string(buf, n), "h264,320,180,4\n");
+}
+}  // namespace
