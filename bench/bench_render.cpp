@@ -5,13 +5,31 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
+#include <fstream>
+#include <thread>
 #include <vector>
 
 #include "render/renderer.h"
 #include "render/synthetic.h"
 
 namespace ss {
+
+namespace {
+// CPU time of the whole process (llvmpipe's and the PNG threads included), ms.
+double process_cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
+}
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string a;
+  f >> a;
+  return a.empty() ? "?" : a;
+}
+}  // namespace
 
 int bench_render(int grains, int width, int height, int frames, std::ostream& out) {
   return bench_render(grains, width, height, frames, out, Backend::osmesa);
@@ -59,23 +77,29 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
       in_view += !s.fixed[g];
     out << "bench render: " << in_view << " grains, " << L.chains_drawn << " force chains drawn, " << width << "x" << height
         << ", " << frames << " frames, backend " << backend_name(backend) << " (" << r.context()->renderer_string() << ")\n";
-    out << "first frame (context + shaders + atlas): " << first_ms << " ms\n";
-    std::vector<double> render_ms, read_ms, png_ms;
+    out << "first frame (context + shaders + atlas): " << first_ms << " ms; " << std::thread::hardware_concurrency()
+        << " cores, load average " << load_average() << " (wall times grow with the load, CPU times much less)\n";
+    std::vector<double> render_ms, read_ms, png_ms, render_cpu, png_cpu;
     size_t png_bytes = 0;
     Image img;
     for (int f = 0; f < frames; ++f) {
       s.time_s = 0.01 * f;
+      const double c0 = process_cpu_ms();
       r.render_into(img, s, o, nullptr, nullptr, &L, &t);
+      const double c1 = process_cpu_ms();
       const auto p0 = clk::now();
       const fs::path file = dir / ("frame_" + std::to_string(f) + ".png");
       write_png(file.string(), img);
       png_ms.push_back(ms(p0, clk::now()));
+      png_cpu.push_back(process_cpu_ms() - c1);
+      render_cpu.push_back(c1 - c0);
       png_bytes = fs::file_size(file);
       render_ms.push_back(t.build_ms + t.draw_ms);
       read_ms.push_back(t.readback_ms);
-      char line[160];
-      std::snprintf(line, sizeof line, "frame %3d: render %7.2f ms (build %6.2f, draw %6.2f)  readback %6.2f ms  png %6.2f ms\n", f,
-                    t.build_ms + t.draw_ms, t.build_ms, t.draw_ms, t.readback_ms, png_ms.back());
+      char line[200];
+      std::snprintf(line, sizeof line,
+                    "frame %3d: render %7.2f ms (build %6.2f, draw %6.2f)  readback %6.2f ms  png %6.2f ms  | cpu: render+readback %6.1f ms, png %6.1f ms\n",
+                    f, t.build_ms + t.draw_ms, t.build_ms, t.draw_ms, t.readback_ms, png_ms.back(), render_cpu.back(), png_cpu.back());
       out << line;
     }
     auto median = [](std::vector<double> v) {
@@ -85,6 +109,9 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
     const double mr = median(render_ms), mb = median(read_ms), mp = median(png_ms);
     char line[200];
     std::snprintf(line, sizeof line, "median: render %.2f ms  readback %.2f ms  png %.2f ms (%zu bytes)\n", mr, mb, mp, png_bytes);
+    out << line;
+    std::snprintf(line, sizeof line, "median cpu: render+readback %.1f ms  png %.1f ms (process CPU time, all threads)\n",
+                  median(render_cpu), median(png_cpu));
     out << line;
     std::snprintf(line, sizeof line, "ms_per_frame=%.2f target_ms=100\n", mr + mb + mp);
     out << line;

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -244,6 +245,7 @@ TEST(Render, OsmesaAndEglGiveTheSamePixels) {
     differing += d != 0;
   }
   EXPECT_LE(worst, 1) << differing << " channel values differ";
+  std::printf("osmesa vs egl: largest difference %d, %zu of %zu channel values differ\n", worst, differing, a.rgba.size());
   // and the two contexts live side by side in one process: render with the first again
   Image a2 = ro.render(f.s, all_layers(Backend::osmesa), &f.flow, &f.avg);
   EXPECT_EQ(a2.rgba, a.rgba);
