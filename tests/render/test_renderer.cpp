@@ -192,6 +192,46 @@ TEST_P(Backends, ColourBarAndScaleBarArePresent) {
   EXPECT_GT(L.info_text.width(), 0);
 }
 
+// A contact with j < 0 joins the grain to slider disk -1 - j.
+TEST_P(Backends, SliderContactsGoToTheSliderDisk) {
+  FrameSnapshot s = empty_snapshot();
+  add_grain(s, 1e-3, 1e-3, 0.25e-3);
+  s.has_slider = true;
+  s.slider_x_m = 2.5e-3;
+  s.slider_y_m = 2e-3;
+  for (int k = 0; k < 3; ++k) s.slider_disks.push_back({1.5e-3 + k * 0.5e-3, 2e-3 - (k == 1 ? 1e-3 : 0.0), 0.25e-3, 0, 0});
+  SnapshotContact c;
+  c.i = 0; c.j = -2; c.fn_N = 4e-5; c.nx = -1; c.ny = 0;  // slider disk 1, at (2 mm, 1 mm)
+  s.contacts.push_back(c);
+  c.j = -7;  // no such disk: ignored
+  s.contacts.push_back(c);
+  RenderOptions o;
+  o.layers = {"forces"};
+  o.width = 400; o.height = 300;
+  o.camera = Camera::fixed(0, 0, 4e-3);
+  o.force_scale_N_per_px = 1e-5;  // 4 px wide
+  o.backend = GetParam();
+  FrameLayout L;
+  Renderer R;
+  Image img = R.render(s, o, nullptr, nullptr, &L);
+  EXPECT_EQ(L.chains_drawn, 1u);
+  EXPECT_EQ(img.at(150, 200), (Rgba{0, 0, 0, 255}));   // (1.5 mm, 1 mm): on the chain
+  EXPECT_TRUE(is_white(img.at(150, 150)));               // (1.5 mm, 1.5 mm): off it
+}
+
+TEST(Context, BadSizeIsAClearError) {
+  EXPECT_THROW(OffscreenContext::create(Backend::osmesa, 0, 10), std::invalid_argument);
+  EXPECT_THROW(OffscreenContext::create(Backend::egl, 10, -1), std::invalid_argument);
+  auto c = OffscreenContext::create(Backend::egl, 8, 6);
+  EXPECT_NE(c->renderer_string().find("Mesa"), std::string::npos) << c->renderer_string();
+  const GlApi& gl = c->gl();
+  gl.ClearColor(1.0f, 0.0f, 0.0f, 1.0f);
+  gl.Clear(GL_COLOR_BUFFER_BIT);
+  Image img = c->read_rgba();
+  EXPECT_EQ(img.width, 8);
+  EXPECT_EQ(img.at(7, 5), (Rgba{255, 0, 0, 255}));
+}
+
 INSTANTIATE_TEST_SUITE_P(Render, Backends, ::testing::Values(Backend::osmesa, Backend::egl),
                          [](const auto& info) { return std::string(backend_name(info.param)); });
 
