@@ -145,7 +145,7 @@ class EglContext final : public OffscreenContext {
   EglContext(int w, int h) : OffscreenContext(Backend::egl, w, h) {
     const char* client_ext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!client_ext || !std::strstr(client_ext, "EGL_MESA_platform_surfaceless"))
-      throw BackendUnavailable("egl: EGL_MESA_platform_surfaceless is not offered by libEGL");
+      throw BackendUnavailable("egl: libEGL offers no EGL_MESA_platform_surfaceless (is Mesa's EGL driver, libegl-mesa0, installed?)");
     auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_display) throw BackendUnavailable("egl: eglGetPlatformDisplayEXT not found");
     dpy_ = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);

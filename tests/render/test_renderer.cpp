@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -230,6 +231,27 @@ TEST(Context, BadSizeIsAClearError) {
   Image img = c->read_rgba();
   EXPECT_EQ(img.width, 8);
   EXPECT_EQ(img.at(7, 5), (Rgba{255, 0, 0, 255}));
+}
+
+// A backend that cannot give a context is a BackendUnavailable naming it. glvnd reads its vendor
+// list once per process, so the check runs in a child process with no EGL vendor.
+TEST(Context, UnavailableBackendIsAClearError) {
+  if (std::getenv("SS_TEST_NO_EGL_CHILD")) {
+    try {
+      OffscreenContext::create(Backend::egl, 8, 8);
+      std::fprintf(stderr, "child: no exception\n");
+      std::_Exit(2);
+    } catch (const BackendUnavailable& e) {
+      std::fprintf(stderr, "child: %s\n", e.what());
+      std::_Exit(std::string(e.what()).rfind("egl: ", 0) == 0 ? 0 : 3);
+    }
+  }
+  const std::string cmd = "SS_TEST_NO_EGL_CHILD=1 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "
+                          "/proc/" + std::to_string(::getpid()) + "/exe --gtest_filter=Context.UnavailableBackendIsAClearError "
+                          "> /dev/null 2>&1";
+  const int st = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 0) << "the child should get BackendUnavailable(\"egl: ...\")";
 }
 
 INSTANTIATE_TEST_SUITE_P(Render, Backends, ::testing::Values(Backend::osmesa, Backend::egl),
