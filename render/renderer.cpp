@@ -257,16 +257,15 @@ struct Renderer::Impl {
   std::vector<DiskInst> disks;
   std::vector<SegInst> segs;
   std::vector<QuadInst> quads;
-  // Batched vertex data: every item's attributes repeated for each of its vertices, drawn with
-  // one glDrawArrays(GL_TRIANGLES) per command. What was measured on llvmpipe (2 cores, 20 000
-  // disks + 60 000 chains): instancing (4 vertices per instance) costs ~1.5 us per instance,
-  // because the draw module runs its vertex pipeline once per instance; batched quads removed
-  // that; then a disk's cost is per triangle (setup and binning), not per pixel (a constant
-  // colour shader or no blending changed nothing), so a disk is ONE triangle circumscribing the
-  // circle (43 instead of 77 ms CPU for 20 000 disks), cut out by the fragment shader with
-  // analytic AA. A chain stays a two-triangle rectangle: one enclosing triangle has twice its
-  // area and measured 1.8x slower (thin shapes cover many more raster blocks); it is drawn
-  // indexed (4 vertices, 6 indices), 25 % faster than 6 plain vertices.
+  // Batched vertex data: every item's attributes repeated for each of its vertices, one draw
+  // call per run of one program. Measured on llvmpipe (2 cores shared with other builds, so
+  // +-20 %; process CPU ms for 20 000 disks / 60 000 chains at 1920x1080, docs/rendering.md):
+  // the cost does not follow the pixels (a constant-colour shader or no blending changed
+  // nothing) but the triangles, so a disk is ONE triangle circumscribing its circle (about 45
+  // instead of 75 ms), cut out by the fragment shader with analytic AA. A chain stays a rectangle
+  // of two triangles, indexed (4 vertices, 6 indices): one enclosing triangle (twice the area)
+  // measured 140 against 75-90 ms, 6 plain vertices about 100. Instanced quads (what this began
+  // with) were not clearly slower than batched ones once the per-frame buffers were reused.
   static constexpr int kVerts[3] = {3, 4, 4};  // vertices per item: disk, segment, textured quad
   unsigned ibo = 0;
   size_t ibo_quads = 0;  // quads the index buffer covers
