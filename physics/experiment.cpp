@@ -168,6 +168,14 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     }
     const uint64_t k = loop_.k;
     w.step();
+    if (std::fabs(slider_->theta) > 0.5 * M_PI) {
+      // never a silently wrong result: a slider on its back measures nothing the paper measures
+      std::ostringstream os;
+      os << "the slider flipped over at x = " << travel_m() * 1e3 << " mm (step " << w.grains.step
+         << "): pitch theta = " << slider_->theta * 180.0 / M_PI
+         << " deg; the push point (slider.push_dx_mm, slider.push_dy_mm) or the load tips it over";
+      throw SimulationError(os.str());
+    }
     const double drive_x = slider_->drive_v * slider_->drive_t;
     if (drive_x >= loop_.next_signal) {
       loop_.signals.push_back(sample());
