@@ -16,6 +16,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # recordings (physics/recording.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
@@ -23,6 +24,7 @@ pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GL REQUIRED IMPORTED_TARGET gl)
 pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
 
 # Each room is one library; a file added to a room is picked up by the glob (re-run cmake).
 # A room with no .cpp yet is an interface library, so the tree builds at every stage.
@@ -40,7 +42,7 @@ endfunction()
 sandslider_room(physics)
 target_include_directories(sandslider_physics ${SANDSLIDER_physics_SCOPE} ${CMAKE_SOURCE_DIR})
 target_link_libraries(sandslider_physics ${SANDSLIDER_physics_SCOPE} box2d::box2d tomlplusplus::tomlplusplus
-                      nlohmann_json::nlohmann_json Threads::Threads)
+                      nlohmann_json::nlohmann_json Threads::Threads ZLIB::ZLIB)
 target_compile_definitions(sandslider_physics ${SANDSLIDER_physics_SCOPE}
   SANDSLIDER_VERSION="${PROJECT_VERSION}"
   SANDSLIDER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -50,7 +52,7 @@ target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_ph
                       PkgConfig::EGL PkgConfig::GL PkgConfig::FREETYPE PkgConfig::AV)
 
 sandslider_room(bench)
-target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics)
+target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics sandslider_render)
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(sandslider ${APP_SOURCES})
@@ -63,7 +65,7 @@ function(sandslider_link_physics_whole target)
       "LINKER:--whole-archive,$<TARGET_FILE:sandslider_physics>,--no-whole-archive")
   endif()
 endfunction()
-target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11)
+target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT)
 sandslider_link_physics_whole(sandslider)
 
 if(SANDSLIDER_TESTS)
