@@ -83,12 +83,34 @@ void World::step() {
   GrainState& g = grains;
   const double h = 0.5 * dt_;
   // 1. half kick + drift
+  double v2max = 0.0;
+  uint32_t fastest = 0;
   for (uint32_t i : g.active_list) {
     g.vx[i] += h * g.fx[i] * g.inv_m[i];
     g.vy[i] += h * g.fy[i] * g.inv_m[i];
     g.w[i] += h * g.tq[i] * g.inv_I[i];
     g.x[i] += dt_ * g.vx[i];
     g.y[i] += dt_ * g.vy[i];
+    const double v2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i];
+    if (!(v2 <= v2max)) {  // also catches NaN
+      v2max = v2;
+      fastest = i;
+    }
+  }
+  // A grain that jumps a fraction of a diameter in one step has blown up: stop before the
+  // neighbour list is rebuilt around positions that mean nothing (a NaN, or kilometres away).
+  const double jump = 0.25 * scene_.grains.diameter_m / dt_;
+  if (!(v2max <= jump * jump)) {
+    // the positions are already those of this step: count it, so that the state names it
+    g.time_s += dt_;
+    ++g.step;
+    std::ostringstream os;
+    os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grain " << fastest
+       << " moves at (" << g.vx[fastest] * 1e3 << ", " << g.vy[fastest] * 1e3 << ") mm/s, "
+       << std::sqrt(v2max) * dt_ / scene_.grains.diameter_m
+       << " d in one step (limit 0.25 d); dt = " << dt_ << " s = " << dt_ / tc_min_
+       << " t_c: reduce run.dt_over_tc or the loads";
+    throw SimulationError(os.str());
   }
   for (auto& t : tools) t->first_half(*this, dt_);
   // 2. neighbours
@@ -133,6 +155,7 @@ bool World::restore_last_good() {
   std::swap(wall_hist[0], backup_.wall_hist[0]);
   std::swap(wall_hist[1], backup_.wall_hist[1]);
   backup_.valid = false;
+  last_stats = ForceStats{};  // the blown-up step's statistics do not describe the restored state
   find_wall_candidates();
   return true;
 }
@@ -141,12 +164,15 @@ void World::check_health() const {
   const GrainState& g = grains;
   const double d = scene_.grains.diameter_m;
   if (last_stats.max_overlap_m > scene_.run.max_overlap_fraction * d) {
+    // name the mobile grain of the pair first (a floor grain never moves)
+    const uint32_t a = g.fixed[last_stats.max_i] ? last_stats.max_j : last_stats.max_i;
+    const uint32_t b = a == last_stats.max_i ? last_stats.max_j : last_stats.max_i;
     std::ostringstream os;
-    os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grains " << last_stats.max_i << " and "
-       << last_stats.max_j << " overlap by " << last_stats.max_overlap_m / d << " d (limit run.max_overlap_fraction = "
-       << scene_.run.max_overlap_fraction << "); grain " << last_stats.max_i << " at (" << g.x[last_stats.max_i] * 1e3
-       << ", " << g.y[last_stats.max_i] * 1e3 << ") mm moving at (" << g.vx[last_stats.max_i] * 1e3 << ", "
-       << g.vy[last_stats.max_i] * 1e3 << ") mm/s; reduce run.dt_over_tc or the loads";
+    os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grains " << a << " and " << b
+       << " overlap by " << last_stats.max_overlap_m / d << " d (limit run.max_overlap_fraction = "
+       << scene_.run.max_overlap_fraction << "); grain " << a << " at (" << g.x[a] * 1e3 << ", " << g.y[a] * 1e3
+       << ") mm moving at (" << g.vx[a] * 1e3 << ", " << g.vy[a] * 1e3
+       << ") mm/s; reduce run.dt_over_tc or the loads";
     throw SimulationError(os.str());
   }
   for (uint32_t i : g.active_list) {

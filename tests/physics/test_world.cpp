@@ -287,9 +287,9 @@ TEST(BlowUp, OverlapBeyondTheLimitRaisesErrorNamingGrainsAndStep) {
   }
 }
 
-// A NaN velocity: caught at the next health check (every 16 steps), naming the grain. The list is
-// rebuilt in between with the NaN position in it (NeighborList::build then casts NaN to a cell
-// index, undefined behaviour that happens to be harmless on x86-64: see the report).
+// A NaN velocity: caught in the very step it would move the grain (the per-step displacement
+// check in World::step), naming the grain, before any neighbour-list rebuild could cast the NaN
+// position to a cell index.
 TEST(BlowUp, NonFiniteStateRaisesErrorNamingTheGrain) {
   ss::World w(falling_scene(1));
   ss::deposit_bed(w);
@@ -304,7 +304,7 @@ TEST(BlowUp, NonFiniteStateRaisesErrorNamingTheGrain) {
     w.run(100);
     FAIL() << "no SimulationError";
   } catch (const ss::SimulationError& e) {
-    EXPECT_GT(w.neighbors.builds, builds0);
+    EXPECT_EQ(w.neighbors.builds, builds0) << "caught before the list was rebuilt around a NaN";
     const std::string m = e.what();
     EXPECT_TRUE(contains(m, "grain " + std::to_string(lone))) << m;
     EXPECT_TRUE(contains(m, "step " + std::to_string(w.grains.step))) << m;
