@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <cstdio>
@@ -93,16 +94,24 @@ void run_run(RunArgs a) {
   } catch (const SimulationError& e) {
     fail(kSimulation, e.what());
   }
-  FrameWriter frames(scene, out);
-  if (scene.output.frames_every_m > 0)
-    ex->set_frame_callback(scene.output.frames_every_m,
-                           [&frames](const World& w, const Slider& s, double x) { frames.frame(w, s, x); });
+  std::unique_ptr<FrameWriter> frames;
+  try {
+    frames = std::make_unique<FrameWriter>(scene, out, scene_text, a.set, !a.resume.empty());
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  if (frames->every_m() > 0)
+    ex->set_frame_callback(frames->every_m(),
+                           [&frames](const World& w, const Slider& s, double x, double due) { frames->frame(w, s, x, due); });
   Progress progress("run", a.quiet);
   ExperimentResult res;
   g_stop.store(false);
   std::signal(SIGINT, on_run_signal);
   std::signal(SIGTERM, on_run_signal);
   ex->set_stop_flag(&g_stop);
+  // SANDSLIDER_STOP_AT_STEP=k interrupts the drive at step k exactly as Ctrl-C would (tests)
+  if (const char* k = std::getenv("SANDSLIDER_STOP_AT_STEP"); k && *k && a.resume.empty())
+    ex->set_stop_at_step(std::strtoull(k, nullptr, 10));
   try {
     res = ex->run(progress.fn());
     if (ex->interrupted()) {
@@ -130,7 +139,7 @@ void run_run(RunArgs a) {
     fail(kSimulation, e.what());
   }
   try {
-    frames.finish();
+    frames->finish();
     write_signals_csv(out + "/signals.csv", res.signals);
     write_topography_csv(out + "/topography.csv", res.topography, res.floor);
     write_text_atomic(out + "/summary.json", res.summary.dump(2) + "\n");

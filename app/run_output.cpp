@@ -1,6 +1,8 @@
 #include "app/run_output.h"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <set>
 #include <cstdio>
@@ -8,6 +10,7 @@
 
 #include "app/common.h"
 #include "physics/coarse_grain.h"
+#include "physics/recording.h"
 #include "physics/snapshot_build.h"
 #include "render/renderer.h"
 #include "render/video.h"
@@ -45,11 +48,14 @@ struct FrameWriter::Impl {
   Image image;
   std::unique_ptr<FlowField> flow;
   SliderForceProfile forces;
-  std::unique_ptr<VideoWriter> video;
+  std::unique_ptr<RecordingWriter> recording;
+  double next_frame = 0, next_record = 0;
 };
 
-FrameWriter::FrameWriter(const Scene& s, std::string out_dir) : scene_(s), out_(std::move(out_dir)) {
-  if (s.output.frames_every_m <= 0) return;
+FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string& scene_text,
+                         const std::vector<std::string>& overrides, bool resumed)
+    : scene_(s), out_(std::move(out_dir)) {
+  if (s.output.frames_every_m <= 0 && s.output.recording_every_m <= 0) return;
   impl_ = new Impl;
   auto& o = impl_->opt;
   o.layers = std::set<std::string>(s.output.layers.begin(), s.output.layers.end());
@@ -67,17 +73,38 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir) : scene_(s), out_(
     fp.kernel_width_m = 0.5 * s.grains.diameter_m;
     impl_->flow = std::make_unique<FlowField>(fp);
   }
-  make_out_dir(out_ + "/frames");
-  if (s.output.video)
-    impl_->video = std::make_unique<VideoWriter>(out_ + "/video.mp4", o.width, o.height, s.output.fps, VideoOptions{});
+  if (s.output.frames_every_m > 0) make_out_dir(out_ + "/frames");
+  if (s.output.recording_every_m > 0) {
+    // a resumed run records into a second file: the first one stays as it was written
+    const std::string path = out_ + (resumed ? "/recording.resumed.ssrec" : "/recording.ssrec");
+    impl_->recording = std::make_unique<RecordingWriter>(path, s.name, scene_text,
+                                                         nlohmann::json{{"overrides", overrides}});
+  }
 }
 
 FrameWriter::~FrameWriter() { delete impl_; }
 
-void FrameWriter::frame(const World& w, const Slider& sl, double x_m) {
+double FrameWriter::every_m() const {
+  const double a = scene_.output.frames_every_m, b = scene_.output.recording_every_m;
+  if (a > 0 && b > 0) return std::min(a, b);
+  return a > 0 ? a : b;
+}
+
+void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due_m) {
   if (!impl_) return;
   const double half = 0.6 * scene_.output.view_width_m;
+  const double tol = 1e-9;
+  const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
+  const bool want_frame = fe > 0 && due_m + tol >= impl_->next_frame;
+  const bool want_record = re > 0 && due_m + tol >= impl_->next_record;
+  if (!want_frame && !want_record) return;
   const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
+  if (want_record) {
+    impl_->recording->append(snap, x_m);
+    impl_->next_record = (std::floor(due_m / re + tol) + 1) * re;
+  }
+  if (!want_frame) return;
+  impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
   if (impl_->flow) impl_->flow->accumulate(snap);
   if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
   impl_->renderer.render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
@@ -86,15 +113,27 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m) {
   img.set_text("time_s", std::to_string(snap.time_s));
   img.set_text("x_mm", std::to_string(x_m * 1e3));
   img.set_text("version", SANDSLIDER_VERSION);
-  char name[32];
-  std::snprintf(name, sizeof name, "/frames/frame_%05d.png", count_);
+  const long index = std::lround(due_m / fe);
+  char name[40];
+  std::snprintf(name, sizeof name, "/frames/frame_%05ld.png", index);
   write_png(out_ + name, img);
-  if (impl_->video) impl_->video->add(img);
   ++count_;
 }
 
 void FrameWriter::finish() {
-  if (impl_ && impl_->video) impl_->video->finish();
+  if (!impl_) return;
+  if (impl_->recording) impl_->recording->close();
+  if (!scene_.output.video || scene_.output.frames_every_m <= 0) return;
+  // the video of every frame on disk, in order
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(out_ + "/frames"))
+    if (e.path().extension() == ".png" && e.path().filename().string().rfind("frame_", 0) == 0)
+      files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) return;
+  VideoWriter video(out_ + "/video.mp4", scene_.output.width_px, scene_.output.height_px, scene_.output.fps);
+  for (const auto& f : files) video.add(read_png(f));
+  video.finish();
 }
 
 }  // namespace ss::app

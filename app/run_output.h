@@ -11,12 +11,19 @@ namespace ss::app {
 void write_signals_csv(const std::string& path, const std::vector<SignalRow>& rows);
 void write_topography_csv(const std::string& path, const Signal& topo, const Signal& floor);
 
-// Frames every output.frames_every_mm (PNG through the renderer).
+// What a scene asks for along the track: PNG frames every output.frames_every_mm (through the
+// renderer; frame k is frames/frame_<k>.png with k = x / frames_every, so a resumed run continues
+// the numbering), a recording every output.recording_every_mm, and at the end an MP4 of the PNG
+// frames (encoded from the files, so that a resumed run's video has every frame).
 class FrameWriter {
  public:
-  FrameWriter(const Scene& s, std::string out_dir);
+  FrameWriter(const Scene& s, std::string out_dir, const std::string& scene_text,
+              const std::vector<std::string>& overrides, bool resumed);
   ~FrameWriter();
-  void frame(const World& w, const Slider& s, double x_m);
+  // the interval at which frame() wants to be called (0 = never)
+  double every_m() const;
+  // x_m: the slider's travel; due_m: the drive distance this call is scheduled for
+  void frame(const World& w, const Slider& s, double x_m, double due_m);
   void finish();
   int count() const { return count_; }
 

@@ -156,13 +156,13 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   const double t0 = now_s();
   const uint64_t k_first = loop_.k;
   if (on_frame_ && frame_every_m_ > 0 && loop_.k == 0 && loop_.next_frame == 0.0) {
-    on_frame_(w, *slider_, 0.0);
+    on_frame_(w, *slider_, 0.0, 0.0);
     loop_.next_frame = frame_every_m_;
   }
   const uint64_t report = 2000;
   interrupted_ = false;
   for (; loop_.k < loop_.steps; ++loop_.k) {
-    if (stop_ && stop_->load(std::memory_order_relaxed)) {
+    if ((stop_ && stop_->load(std::memory_order_relaxed)) || loop_.k == stop_at_) {
       interrupted_ = true;
       break;
     }
@@ -182,7 +182,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
       loop_.next_signal += s.run.signal_every_m;
     }
     if (on_frame_ && frame_every_m_ > 0 && drive_x >= loop_.next_frame) {
-      on_frame_(w, *slider_, travel_m());
+      on_frame_(w, *slider_, travel_m(), loop_.next_frame);
       loop_.next_frame += frame_every_m_;
     }
     if (k % 64 == 0) {

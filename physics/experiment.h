@@ -52,8 +52,9 @@ class Experiment {
   // Bed (cache or settle), slider at rest on it, resting phase. Throws SceneError for a bed too
   // short for the track, SimulationError for a blow-up.
   void prepare(const BedOptions& bed_opt, const ProgressFn& progress);
-  // Frame callback: called every `every_m` of travel (0 = never) with the travel x.
-  using FrameFn = std::function<void(const World&, const Slider&, double x_m)>;
+  // Frame callback: called every `every_m` of the drive point's travel (0 = never), with the
+  // slider's travel x and the drive's (the exact multiple of every_m the call is for).
+  using FrameFn = std::function<void(const World&, const Slider&, double x_m, double drive_x_m)>;
   void set_frame_callback(double every_m, FrameFn fn) {
     frame_every_m_ = every_m;
     on_frame_ = std::move(fn);
@@ -63,6 +64,8 @@ class Experiment {
   // are returned; save_checkpoint() then keeps everything needed to continue.
   ExperimentResult run(const ProgressFn& progress);
   void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
+  // Stops as the stop flag would, once the drive loop reaches step k (tests and debugging).
+  void set_stop_at_step(uint64_t k) { stop_at_ = k; }
   bool interrupted() const { return interrupted_; }
 
   // Checkpoint: the world (grains, lists, histories, slider) and the experiment's own state,
@@ -91,6 +94,7 @@ class Experiment {
     std::vector<SignalRow> signals;
   } loop_;
   const std::atomic<bool>* stop_ = nullptr;
+  uint64_t stop_at_ = UINT64_MAX;
   bool interrupted_ = false;
 
   Scene scene_;

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "physics/recording.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -156,7 +158,8 @@ TEST(Cli, RunWritesFramesAndAVideoWhenTheSceneAsks) {
                           "[slider]\nlength_mm = 8\nmass_g = 0.0102\n[run]\ndistance_mm = 3\nrest_time_s = 0.02\n"
                           "[window]\nahead_mm = 5\nbehind_mm = 6\n"
                           "[output]\nframes_every_mm = 1\nvideo = true\nwidth_px = 320\nheight_px = 180\n"
-                          "view_width_mm = 20\nlayers = [\"grains\", \"slider\", \"forces\", \"heap\", \"overlay\"]\n";
+                          "view_width_mm = 20\nlayers = [\"grains\", \"slider\", \"forces\", \"heap\", \"overlay\"]\n"
+                          "recording_every_mm = 0.5\n";
   const Result r = sh("run " + scene + " --out " + (d / "out").string() + " --cache " + (d / "cache").string() + " -q");
   ASSERT_EQ(r.code, 0) << r.out;
   int frames = 0;
@@ -171,5 +174,13 @@ TEST(Cli, RunWritesFramesAndAVideoWhenTheSceneAsks) {
   const size_t n = fread(buf, 1, sizeof buf - 1, p);
   pclose(p);
   EXPECT_EQ(std::string(buf, n), "h264,320,180,4\n");
+  // the recording: a frame every 0.5 mm, x = 0 .. 3 mm, finished, with the grains near the slider
+  ss::RecordingReader rec((d / "out" / "recording.ssrec").string());
+  EXPECT_EQ(rec.frames(), 7u);
+  EXPECT_TRUE(rec.finished());
+  const ss::FrameSnapshot f = rec.read(3);
+  EXPECT_TRUE(f.has_slider);
+  EXPECT_GT(f.grain_count(), 100u);
+  EXPECT_FALSE(f.contacts.empty());
 }
 }  // namespace
