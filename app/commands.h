@@ -6,6 +6,7 @@
 namespace ss::app {
 
 void add_bed_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 void add_keys_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("sandslider ") + SANDSLIDER_VERSION);
   app.require_subcommand(1);
   ss::app::add_bed_command(app);
+  ss::app::add_bench_command(app);
   ss::app::add_keys_command(app);
   ss::app::add_run_command(app);
   try {
