@@ -1,0 +1,198 @@
+// sandslider figure: the three figure kinds in PNG, PDF and SVG from a points.csv, each file valid
+// (PNG decodes, PDF has its header and trailer, SVG is well-formed XML), and bad input refused.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "render/image.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result sh(const std::string& args) {
+  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path tmpdir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("sandslider-figure-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A points.csv as `sweep` writes it: 3 lengths x 5 pressures, 2 push heights x 3 dx, one angle row
+// set per pressure (the columns the figures read, plus a few others).
+void write_points(const fs::path& f) {
+  std::ofstream o(f);
+  o << "point,slider.mass_g,slider_length_mm,slider_mass_g,front_angle_deg,push_dx_mm,push_dy_mm,pressure_Pa,n_seeds,"
+       "n_ok,n_failed,n_pending,lambda_over_l_mean,lambda_over_l_std,n_lambda,a_over_l_mean,a_over_l_std,"
+       "wavelength_mm_mean,wavelength_mm_std,amplitude_mm_mean,amplitude_mm_std,periodicity_mean,periodicity_std,"
+       "fraction_unstable,mean_theta_deg_mean\n";
+  int k = 0;
+  const double ls[] = {24, 48, 96};
+  const double ps[] = {3, 10, 25, 60, 200};
+  for (double l : ls)
+    for (double P : ps) {
+      const double lam = 5 + std::log10(P), a = 0.03 * std::exp(-std::pow(std::log(P / 25), 2) / 2);
+      const double dx = (k % 3 - 1) * 25.0, dy = l == 24 ? -10 : (l == 48 ? 0 : 10);
+      const double alpha = 30 + 15 * (k % 4);
+      o << k++ << "," << P * l * 0.5e-3 / 9.81 << "," << l << "," << P * l * 0.5e-3 / 9.81 << "," << alpha << "," << dx
+        << "," << dy << "," << P << ",6,6,0,0," << lam << ",0.3,6," << a << ",0.004," << lam * l << "," << 0.3 * l
+        << "," << a * l << "," << 0.004 * l << ",0.5,0.1," << (a > 0.015 ? 1 : 0) << ",1.2\n";
+    }
+  // a point with no finished run and a stable one without a wavelength
+  o << k++ << ",0.01,48,0.01,45,0,0,40,6,0,6,0,,,0,,,,,,,,,,\n";
+  o << k++ << ",0.01,48,0.01,45,0,0,300,6,6,0,0,,,0,0.002,0.001,,,0.1,0.05,0.05,0.02,0,1\n";
+}
+
+// Minimal well-formedness check: every element closed in order, one root.
+bool well_formed_xml(const std::string& s, std::string& why) {
+  std::vector<std::string> stack;
+  size_t i = 0, roots = 0;
+  while ((i = s.find('<', i)) != std::string::npos) {
+    if (s.compare(i, 4, "<!--") == 0) {
+      i = s.find("-->", i);
+      if (i == std::string::npos) return why = "unclosed comment", false;
+      continue;
+    }
+    if (s.compare(i, 2, "<?") == 0 || s.compare(i, 2, "<!") == 0) {
+      i = s.find('>', i);
+      if (i == std::string::npos) return why = "unclosed declaration", false;
+      continue;
+    }
+    size_t j = i + 1;
+    char quote = 0;
+    for (; j < s.size(); ++j) {
+      if (quote) {
+        if (s[j] == quote) quote = 0;
+      } else if (s[j] == '"' || s[j] == '\'') {
+        quote = s[j];
+      } else if (s[j] == '>') {
+        break;
+      }
+    }
+    if (j >= s.size()) return why = "unclosed tag", false;
+    std::string tag = s.substr(i + 1, j - i - 1);
+    if (!tag.empty() && tag[0] == '/') {
+      const std::string name = tag.substr(1, tag.find_first_of(" \t\n") - 1);
+      if (stack.empty() || stack.back() != name) return why = "</" + name + "> does not match", false;
+      stack.pop_back();
+    } else {
+      const std::string name = tag.substr(0, tag.find_first_of(" \t\n/"));
+      if (stack.empty()) ++roots;
+      if (tag.empty() || tag.back() != '/') stack.push_back(name);
+    }
+    i = j + 1;
+  }
+  if (!stack.empty()) return why = "<" + stack.back() + "> never closed", false;
+  if (roots != 1) return why = std::to_string(roots) + " root elements", false;
+  return true;
+}
+
+TEST(Figure, EveryKindInEveryFormatIsAValidFile) {
+  const fs::path d = tmpdir("kinds");
+  write_points(d / "points.csv");
+  for (const char* kind : {"pressure", "push", "angle"}) {
+    for (const char* ext : {"png", "pdf", "svg"}) {
+      const fs::path f = d / (std::string(kind) + "." + ext);
+      const Result r = sh("figure " + d.string() + " --kind " + kind + " --out " + f.string() + " --size 800x600");
+      ASSERT_EQ(r.code, 0) << kind << " " << ext << "\n" << r.out;
+      ASSERT_TRUE(fs::exists(f)) << f;
+      EXPECT_FALSE(fs::exists(f.string() + ".tmp." + ext));
+      const std::string bytes = slurp(f);
+      if (std::string(ext) == "png") {
+        ASSERT_GT(bytes.size(), 33u);
+        EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+        EXPECT_EQ(bytes.substr(12, 4), "IHDR");
+        const ss::Image img = ss::read_png(f.string());  // decodes
+        EXPECT_EQ(img.width, 800);
+        EXPECT_EQ(img.height, 600);
+        size_t dark = 0, blue = 0, white = 0;
+        for (int y = 0; y < img.height; ++y)
+          for (int x = 0; x < img.width; ++x) {
+            const ss::Rgba c = img.at(x, y);
+            if (c.r < 80 && c.g < 80 && c.b < 80) ++dark;
+            if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;  // the first series
+            if (c.r == 255 && c.g == 255 && c.b == 255) ++white;
+          }
+        EXPECT_GT(dark, 2000u) << kind << ": axes and text drawn";
+        EXPECT_GT(blue, 50u) << kind << ": the first series drawn";
+        EXPECT_GT(white, size_t(800 * 600 / 2)) << kind << ": a white background";
+      } else if (std::string(ext) == "pdf") {
+        EXPECT_EQ(bytes.rfind("%PDF-", 0), 0u);
+        EXPECT_NE(bytes.find("%%EOF", bytes.size() > 64 ? bytes.size() - 64 : 0), std::string::npos);
+        EXPECT_GT(bytes.size(), 1000u);
+      } else {
+        EXPECT_NE(bytes.find("<svg"), std::string::npos);
+        std::string why;
+        EXPECT_TRUE(well_formed_xml(bytes, why)) << kind << ": " << why;
+        EXPECT_GT(bytes.size(), 5000u);
+      }
+    }
+  }
+  // the default output: the folder's figure_<kind>.png; results.csv leads to its points.csv
+  std::ofstream(d / "results.csv") << "id\n";
+  const Result def = sh("figure " + (d / "results.csv").string() + " --kind push");
+  EXPECT_EQ(def.code, 0) << def.out;
+  EXPECT_TRUE(fs::exists(d / "figure_push.png"));
+}
+
+TEST(Figure, BadInputIsRefusedWithOneLine) {
+  const fs::path d = tmpdir("bad");
+  write_points(d / "points.csv");
+  std::ofstream(d / "other.csv") << "a,b\n1,2\n";
+  struct Case {
+    std::string args, expect;
+    int code;
+  };
+  const Case cases[] = {
+      {"figure " + (d / "none").string() + " --kind push", "none", 2},
+      {"figure " + (d / "other.csv").string() + " --kind pressure", "pressure_Pa", 2},
+      {"figure " + d.string(), "--kind", 2},  // no manifest naming the kind
+      {"figure " + d.string() + " --kind push --out " + (d / "x.jpg").string(), ".png, .pdf or .svg", 2},
+      {"figure " + d.string() + " --kind push --device mem --out " + (d / "x.pdf").string(), "mem", 2},
+      {"figure " + d.string() + " --kind push --out " + (d / "no" / "x.png").string(), "no", 4},
+      {"figure " + d.string() + " --kind push --size 10x10", "--size", 2},
+  };
+  for (const auto& c : cases) {
+    const Result r = sh(c.args);
+    EXPECT_EQ(r.code, c.code) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.args << "\n" << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  }
+  const Result k = sh("figure " + d.string() + " --kind fig7");
+  EXPECT_EQ(k.code, 2) << k.out;
+  EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6)"), std::string::npos) << k.out;
+  const Result devs = sh("figure --devices");
+  EXPECT_EQ(devs.code, 0);
+  EXPECT_NE(devs.out.find("svg"), std::string::npos) << devs.out;
+}
+
+}  // namespace
