@@ -578,65 +578,54 @@ std::vector<EngineBenchCase> run_engine_bench(const EngineBenchOptions& opt, con
       }
     }
 
-    // 3. timing: ours
-    {
-      auto w = make_world(s, g0, c.dt_s);
-      log(tag + ": ours, warm-up " + std::to_string(opt.warmup) + " steps");
-      w->run(opt.warmup);
-      for (int r = 0; r < opt.reps; ++r) {
+    // 3. timing, interleaved so that both codes see the same load on a shared machine: each rep
+    //    is, in both codes, the same segment (warm-up W steps from the zeroed bed, then S timed
+    //    steps); ours in a fresh world, LAMMPS in a fresh process (its warm-up "Loop time" dropped).
+    c.lammps_best_s = c.lammps_gsps = c.ratio = c.lammps_cpu_gsps = c.cpu_ratio = nan();
+    bool time_lammps = use_lammps && lammps_error.empty();
+    const double gs = double(c.mobile) * double(opt.steps);
+    for (int rep = 0; rep < opt.reps; ++rep) {
+      const std::string rtag = std::to_string(rep + 1) + "/" + std::to_string(opt.reps);
+      {
+        auto w = make_world(s, g0, c.dt_s);
+        w->run(opt.warmup);
         const double t0 = now_s(), c0 = cpu_s();
         w->run(opt.steps);
         const double t = now_s() - t0, ct = cpu_s() - c0;
         c.ours_seconds.push_back(t);
         c.ours_cpu_seconds.push_back(ct);
-        log(tag + ": ours rep " + std::to_string(r + 1) + "/" + std::to_string(opt.reps) + ": " + fmt("%.3f", t) +
-            " s (" + fmt("%.0f", 100.0 * ct / t) + "% CPU), " + fmt("%.3g", double(c.mobile) * double(opt.steps) / t) +
-            " grain-steps/s");
+        log(tag + ": ours   rep " + rtag + ": " + fmt("%.3f", t) + " s (" + fmt("%.0f", 100.0 * ct / t) + "% CPU), " +
+            fmt("%.3g", gs / t) + " grain-steps/s");
       }
-      c.ours_best_s = *std::min_element(c.ours_seconds.begin(), c.ours_seconds.end());
-      c.ours_gsps = double(c.mobile) * double(opt.steps) / c.ours_best_s;
-      c.ours_cpu_gsps = double(c.mobile) * double(opt.steps) /
-                        *std::min_element(c.ours_cpu_seconds.begin(), c.ours_cpu_seconds.end());
-    }
-
-    // 4. timing: LAMMPS
-    c.lammps_best_s = c.lammps_gsps = c.ratio = c.lammps_cpu_gsps = c.cpu_ratio = nan();
-    if (use_lammps && lammps_error.empty()) {
-      log(tag + ": LAMMPS, warm-up " + std::to_string(opt.warmup) + " + " + std::to_string(opt.reps) + " x " +
-          std::to_string(opt.steps) + " steps");
-      c.lammps_log = adir + "/log.timing.lammps";
+      if (!time_lammps) continue;
+      c.lammps_log = adir + "/log.timing" + std::to_string(rep + 1) + ".lammps";
       const LammpsResult r = run_lammps(
-          lmp, input, adir, lammps_vars(opt.warmup, opt.steps, opt.reps, adir + "/lammps_final.dump"), c.lammps_log);
+          lmp, input, adir, lammps_vars(opt.warmup, opt.steps, 1, adir + "/lammps_final.dump"), c.lammps_log);
       if (!r.ok) {
         lammps_error = r.error;
-      } else if (r.loops.size() < static_cast<size_t>(opt.reps) + 1) {
-        lammps_error = c.lammps_log + ": " + std::to_string(r.loops.size()) + " \"Loop time\" lines, expected " +
-                       std::to_string(opt.reps + 1);
+      } else if (r.loops.size() != 2 || r.loops[1].steps != opt.steps || r.loops[1].procs != 1) {
+        lammps_error = c.lammps_log + ": expected the \"Loop time\" of the warm-up and of one run of " +
+                       std::to_string(opt.steps) + " steps on 1 procs";
       } else {
-        for (size_t k = r.loops.size() - static_cast<size_t>(opt.reps); k < r.loops.size(); ++k) {
-          const LoopTime& lt = r.loops[k];
-          if (lt.steps != opt.steps || lt.procs != 1) {
-            lammps_error = c.lammps_log + ": a timed run of " + std::to_string(lt.steps) + " steps on " +
-                           std::to_string(lt.procs) + " procs";
-            break;
-          }
-          c.lammps_seconds.push_back(lt.seconds);
-          if (lt.cpu_percent > 0) c.lammps_cpu_seconds.push_back(lt.seconds * lt.cpu_percent / 100.0);
-          log(tag + ": LAMMPS rep " + std::to_string(c.lammps_seconds.size()) + "/" + std::to_string(opt.reps) + ": " +
-              fmt("%.3f", lt.seconds) + " s (" + fmt("%.0f", lt.cpu_percent) + "% CPU), " +
-              fmt("%.3g", double(c.mobile) * double(opt.steps) / lt.seconds) + " grain-steps/s");
-        }
-        if (lammps_error.empty()) {
-          c.lammps_ran = true;
-          c.lammps_best_s = *std::min_element(c.lammps_seconds.begin(), c.lammps_seconds.end());
-          c.lammps_gsps = double(c.mobile) * double(opt.steps) / c.lammps_best_s;
-          c.ratio = c.ours_gsps / c.lammps_gsps;
-          if (c.lammps_cpu_seconds.size() == c.lammps_seconds.size()) {
-            c.lammps_cpu_gsps = double(c.mobile) * double(opt.steps) /
-                                *std::min_element(c.lammps_cpu_seconds.begin(), c.lammps_cpu_seconds.end());
-            c.cpu_ratio = c.ours_cpu_gsps / c.lammps_cpu_gsps;
-          }
-        }
+        const LoopTime& lt = r.loops[1];
+        c.lammps_seconds.push_back(lt.seconds);
+        if (lt.cpu_percent > 0) c.lammps_cpu_seconds.push_back(lt.seconds * lt.cpu_percent / 100.0);
+        log(tag + ": LAMMPS rep " + rtag + ": " + fmt("%.3f", lt.seconds) + " s (" + fmt("%.0f", lt.cpu_percent) +
+            "% CPU), " + fmt("%.3g", gs / lt.seconds) + " grain-steps/s");
+      }
+      if (!lammps_error.empty()) time_lammps = false;
+    }
+    c.ours_best_s = *std::min_element(c.ours_seconds.begin(), c.ours_seconds.end());
+    c.ours_gsps = gs / c.ours_best_s;
+    c.ours_cpu_gsps = gs / *std::min_element(c.ours_cpu_seconds.begin(), c.ours_cpu_seconds.end());
+    if (use_lammps && lammps_error.empty() && c.lammps_seconds.size() == static_cast<size_t>(opt.reps)) {
+      c.lammps_ran = true;
+      c.lammps_best_s = *std::min_element(c.lammps_seconds.begin(), c.lammps_seconds.end());
+      c.lammps_gsps = gs / c.lammps_best_s;
+      c.ratio = c.ours_gsps / c.lammps_gsps;
+      if (c.lammps_cpu_seconds.size() == c.lammps_seconds.size()) {
+        c.lammps_cpu_gsps = gs / *std::min_element(c.lammps_cpu_seconds.begin(), c.lammps_cpu_seconds.end());
+        c.cpu_ratio = c.ours_cpu_gsps / c.lammps_cpu_gsps;
       }
     }
     if (!use_lammps) c.lammps_note = no_lammps_note;

@@ -11,8 +11,10 @@
 //      touch nothing at the start — so that both codes integrate the very same system;
 //   3. every velocity and tangential history zeroed (LAMMPS read_data starts with none);
 //   4. trajectory check: T steps in both from that state, max |dr| / d over the mobile grains;
-//   5. timing: warm-up W steps, then R reps of S steps; best rep of each code;
-//      throughput = mobile grains * S / seconds. LAMMPS's own "Loop time" lines are used.
+//   5. timing: R reps, interleaved (ours, LAMMPS, ours, ...); a rep is, in both codes, W warm-up
+//      steps from that state then S timed steps (ours in a fresh world, LAMMPS in a fresh process,
+//      its own "Loop time" of the S steps); best rep of each code;
+//      throughput = mobile grains * S / seconds.
 #pragma once
 
 #include <cstdint>
