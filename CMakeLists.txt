@@ -52,7 +52,7 @@ target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_ph
                       PkgConfig::EGL PkgConfig::GL PkgConfig::FREETYPE PkgConfig::AV)
 
 sandslider_room(bench)
-target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics)
+target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics sandslider_render)
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(sandslider ${APP_SOURCES})
