@@ -1017,6 +1017,7 @@ void sleep_ms(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms
 
 int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) {
   const int jobs = std::max(1, opt.jobs);
+  SignalGuard guard;  // from here on Ctrl-C stops the sweep cleanly
   make_out_dir(out + "/runs");
   const int dir_lock = lock_file(out + "/.sweep.lock", LOCK_EX | LOCK_NB);
   if (dir_lock < 0)
@@ -1058,7 +1059,6 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
     if (const size_t bad = runs_that_do_not_load(s, first))
       say("sweep: warning: " + std::to_string(bad) + " runs do not load and will fail, e.g. " + first);
   }
-  SignalGuard guard;
   const Clock::time_point t0 = Clock::now();
   Clock::time_point last_beat = t0;
   std::vector<Child> running;

@@ -297,6 +297,40 @@ TEST(Sweep, KilledHalfwayAndRestartedRunsOnlyWhatWasMissing) {
   EXPECT_EQ(slurp(d / "points.csv"), slurp(reference / "points.csv"));
 }
 
+TEST(Sweep, CtrlCStopsLaunchingAndWaitsForTheRunningRuns) {
+  const fs::path d = tmpdir("interrupted");
+  const std::string file = sweep_file("small", kSmall).string();
+  const std::string log = (d.parent_path() / "interrupted.log").string();
+  const pid_t pid = spawn({"sweep", file, "--jobs", "2", "--out", d.string(), "--cache", cache()}, log);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (slurp(log).find("outputs in") == std::string::npos &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // two runs started
+  kill(pid, SIGINT);
+  EXPECT_EQ(wait_exit(pid), 130) << slurp(log);
+  EXPECT_NE(slurp(log).find("interrupted: no new runs"), std::string::npos) << slurp(log);
+  // the runs that were going finished (they were waited for); the others were never started
+  const auto rows = read_csv(d / "results.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  int ok = 0;
+  for (const auto& r : rows) {
+    EXPECT_TRUE(r.at("status") == "ok" || r.at("status") == "pending") << r.at("status") << " " << r.at("error");
+    ok += r.at("status") == "ok";
+    EXPECT_EQ(fs::exists(d / "runs" / r.at("id") / "summary.json"), r.at("status") == "ok");
+  }
+  EXPECT_GE(ok, 1);
+  EXPECT_LE(ok, 2);
+}
+
+TEST(Sweep, HelpForSweepCollectFigure) {
+  for (const char* c : {"sweep", "collect", "figure"}) {
+    const Result r = sh(std::string(c) + " --help");
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
+  }
+}
+
 TEST(Sweep, AFailingRunIsRecordedWithItsErrorAndTheOthersFinish) {
   const fs::path d = tmpdir("failing");
   const std::string file =
