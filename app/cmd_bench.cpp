@@ -44,9 +44,10 @@ void run_bench_engine(BenchEngineArgs& a) {
     fail(kOutput, e.what());
   }
   const nlohmann::json machine = bench::machine_info();
-  std::cerr << "sandslider bench engine: " << machine.value("cpu_model", std::string("?")) << ", "
-            << machine.value("nproc", 0) << " cores; one thread; steps " << opt.steps << " x " << opt.reps
-            << " reps after " << opt.warmup << " warm-up steps" << std::endl;
+  if (!a.quiet)
+    std::cerr << "sandslider bench engine: " << machine.value("cpu_model", std::string("?")) << ", "
+              << machine.value("nproc", 0) << " cores; one thread; steps " << opt.steps << " x " << opt.reps
+              << " reps after " << opt.warmup << " warm-up steps" << std::endl;
   Progress progress("bed", a.quiet);
   const bench::LogFn log = [&](const std::string& s) {
     if (!a.quiet) std::cerr << "bench engine: " << s << std::endl;
@@ -106,7 +107,7 @@ void run_bench_engine(BenchEngineArgs& a) {
   } catch (const std::exception& e) {
     fail(kOutput, e.what());
   }
-  std::cerr << "bench engine: wrote " << json_path << std::endl;
+  if (!a.quiet) std::cerr << "bench engine: wrote " << json_path << std::endl;
   std::printf("grain_steps_per_second=%.4g lammps_grain_steps_per_second=%s ratio=%s\n", last.ours_gsps,
               g3(last.lammps_gsps).c_str(), g3(last.ratio).c_str());
   std::fflush(stdout);
