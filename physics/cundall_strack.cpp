@@ -37,13 +37,19 @@ struct CundallStrack {
     // relative tangential velocity at the contact
     const double vtr1 = vt1 + in.dy * wr3;
     const double vtr2 = vt2 - in.dx * wr3;
-    // tangential spring: accumulate, then keep it in the tangent line
-    h.sx += vtr1 * dt;
-    h.sy += vtr2 * dt;
+    // tangential spring: accumulate, then keep it in the tangent line. At dt = 0 (the set-up
+    // force evaluation) the history is left as it is, as LAMMPS does (shearupdate = 0).
+    const bool update = dt != 0.0;
+    if (update) {
+      h.sx += vtr1 * dt;
+      h.sy += vtr2 * dt;
+    }
     const double shrmag = std::sqrt(h.sx * h.sx + h.sy * h.sy);
     const double rsht = (h.sx * in.dx + h.sy * in.dy) * rsqinv;
-    h.sx -= rsht * in.dx;
-    h.sy -= rsht * in.dy;
+    if (update) {
+      h.sx -= rsht * in.dx;
+      h.sy -= rsht * in.dy;
+    }
     double fs1 = -(kt * h.sx + h.eta_t * vtr1);
     double fs2 = -(kt * h.sy + h.eta_t * vtr2);
     // Coulomb cap: rescale the spring so that the force sits on the cone
@@ -56,11 +62,14 @@ struct CundallStrack {
         h.sy = ratio * (h.sy + h.eta_t * vtr2 / kt) - h.eta_t * vtr2 / kt;
         fs1 *= ratio;
         fs2 *= ratio;
-      } else if (fs > 0.0) {
-        // no spring stretch yet (or no spring): a pure dashpot capped by friction
+      } else if (kt == 0.0 && fs > 0.0) {
+        // no spring at all: a pure dashpot capped by friction
         const double ratio = fnmax / fs;
         fs1 *= ratio;
         fs2 *= ratio;
+      } else {
+        // no stretch yet: no tangential force, as LAMMPS gran/hooke/history
+        fs1 = fs2 = 0.0;
       }
     }
     PairForce f;
