@@ -17,7 +17,7 @@ namespace ss::app {
 Progress::Progress(std::string label, bool quiet)
     : label_(std::move(label)), quiet_(quiet), start_(std::chrono::steady_clock::now()), last_(start_) {}
 
-static std::string hms(double s) {
+std::string hms(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   const long t = static_cast<long>(s + 0.5);
   char buf[32];

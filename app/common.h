@@ -39,4 +39,7 @@ void make_out_dir(const std::string& dir);
 
 [[noreturn]] void fail(Exit code, const std::string& message);
 
+// A duration as m:ss or h:mm:ss ("?" when unknown or negative).
+std::string hms(double seconds);
+
 }  // namespace ss::app

@@ -18,14 +18,6 @@ namespace {
 
 const char kMagic[16] = {'S', 'A', 'N', 'D', 'S', 'L', 'I', 'D', 'E', 'R', '-', 'S', 'T', 'A', 'T', 'E'};
 
-uint64_t fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 uint32_t tag_of(const char* t) {
   uint32_t v;
@@ -118,6 +110,15 @@ nlohmann::json parse_header(const std::string& buf, const std::string& path, siz
 }
 
 }  // namespace
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
 
 void save_state(const World& w, const std::string& path, const nlohmann::json& header) {
   const GrainState& g = w.grains;

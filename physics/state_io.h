@@ -25,6 +25,9 @@ struct StateFileError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// FNV-1a 64-bit hash of a byte string (section checksums, bed hashes).
+uint64_t fnv1a(const std::string& bytes);
+
 // Writes atomically (path.tmp, fsync, rename). Throws StateFileError (with errno text) on failure.
 void save_state(const World& w, const std::string& path, const nlohmann::json& header);
 // Loads into a world built from the same scene; returns the header. The world is ready to step:

@@ -1,5 +1,7 @@
 // The sandslider command end to end: help, bed (with its cache), run outputs, bad input.
 #include <gtest/gtest.h>
+
+#include "cli_run.h"
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -15,20 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout + stderr
-};
-
-Result sh(const std::string& args) {
-  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using cli_test::Result;
+using cli_test::sh;
 
 fs::path tmpdir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("sandslider-cli-" + name);

@@ -1,6 +1,8 @@
 // sandslider figure: the three figure kinds in PNG, PDF and SVG from a points.csv, each file valid
 // (PNG decodes, PDF has its header and trailer, SVG is well-formed XML), and bad input refused.
 #include <gtest/gtest.h>
+
+#include "cli_run.h"
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -18,20 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result sh(const std::string& args) {
-  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using cli_test::Result;
+using cli_test::sh;
 
 fs::path tmpdir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("sandslider-figure-" + name);

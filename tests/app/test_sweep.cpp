@@ -3,6 +3,8 @@
 // and collect over separate task processes.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
+#include "cli_run.h"
 #include <signal.h>
 #include <spawn.h>
 #include <sys/stat.h>
@@ -28,20 +30,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout + stderr
-};
-
-Result sh(const std::string& args) {
-  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using cli_test::Result;
+using cli_test::sh;
 
 // Starts the sandslider with these arguments (no shell), output to `log`; returns its pid.
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {

@@ -1,0 +1,26 @@
+// Runs the sandslider binary for the CLI tests: exit code and stdout + stderr together.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+namespace cli_test {
+
+struct Result {
+  int code;
+  std::string out;  // stdout + stderr
+};
+
+inline Result sh(const std::string& args) {
+  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+}  // namespace cli_test
