@@ -76,15 +76,20 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
   else
     world_->region = ActiveRegion{};
   world_->init();
+  max_overlap_m_ = world_->last_stats.max_overlap_m;
+  if (s.run.energy_balance) {
+    energy_ = std::make_unique<EnergyAccount>();
+    energy_->begin(*world_, slider_);
+  }
   // rest under its own weight, no drive
   // At least rest_time_s, then until the slider is at rest (every point slower than 0.1 mm/s),
   // at most ten times as long: y0 is the altitude of a slider resting on the bed.
   const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(s.run.rest_time_s / world_->dt()));
-  world_->run(rest_steps);
+  advance(rest_steps);
   const double v_rest = 1e-4, half_l = 0.5 * s.slider.length_m;
   for (uint64_t extra = 0; extra < 9 * rest_steps; extra += 1000) {
     if (std::hypot(slider_->vx, slider_->vy) + std::fabs(slider_->omega) * half_l < v_rest) break;
-    world_->run(1000);
+    advance(1000);
   }
   y0_ = slider_->y;
   double rx, ry;
@@ -94,6 +99,14 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
   // the untouched surface over the track, for the floor reference of the analysis
   initial_surface_ = ray_cast_surface(*world_, rear_start_, rear_start_ + s.run.distance_m, d);
   slider_->start_drive(s.drive.speed_m_s);
+}
+
+void Experiment::advance(uint64_t steps) {
+  for (uint64_t k = 0; k < steps; ++k) {
+    world_->step();
+    max_overlap_m_ = std::max(max_overlap_m_, world_->last_stats.max_overlap_m);
+    if (energy_) energy_->after_step(*world_, slider_);
+  }
 }
 
 int Experiment::heap_count() const {
@@ -168,6 +181,8 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     }
     const uint64_t k = loop_.k;
     w.step();
+    max_overlap_m_ = std::max(max_overlap_m_, w.last_stats.max_overlap_m);
+    if (energy_) energy_->after_step(w, slider_);
     if (std::fabs(slider_->theta) > 0.5 * M_PI) {
       // never a silently wrong result: a slider on its back measures nothing the paper measures
       std::ostringstream os;
@@ -286,6 +301,8 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   j["slider_length_mm"] = l * 1e3;
   j["slider_inertia_kg_m2"] = slider_->inertia();
   j["version"] = SANDSLIDER_VERSION;
+  j["max_overlap_over_d"] = max_overlap_m_ / d;
+  if (energy_) j["energy"] = energy_->report(w, slider_).to_json();
   res.summary = j;
   return res;
 }
@@ -331,6 +348,7 @@ void Experiment::save_checkpoint(const std::string& path, const nlohmann::json& 
                      {"x_start_m", x_start_},
                      {"rear_start_m", rear_start_},
                      {"h0_surface_m", h0_surface_},
+                     {"max_overlap_m", max_overlap_m_},
                      {"initial_surface_m", initial_surface_},
                      {"bed", bed_.to_json()},
                      {"loop",
@@ -346,6 +364,7 @@ void Experiment::save_checkpoint(const std::string& path, const nlohmann::json& 
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : loop_.signals) rows.push_back(row_to_json(r));
   h["experiment"]["signals"] = rows;
+  if (energy_) h["experiment"]["energy"] = energy_->save();
   save_state(*world_, path, h);
 }
 
@@ -363,6 +382,7 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
     ex->x_start_ = e.at("x_start_m");
     ex->rear_start_ = e.at("rear_start_m");
     ex->h0_surface_ = e.at("h0_surface_m");
+    ex->max_overlap_m_ = e.value("max_overlap_m", 0.0);
     ex->initial_surface_ = e.at("initial_surface_m").get<std::vector<double>>();
     ex->bed_ = BedInfo::from_json(e.at("bed"));
     const auto& l = e.at("loop");
@@ -376,6 +396,10 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
     ex->loop_.active_n = l.at("active_n");
     ex->loop_.wall = l.at("wall");
     for (const auto& r : e.at("signals")) ex->loop_.signals.push_back(row_from_json(r));
+    if (s.run.energy_balance && e.contains("energy")) {
+      ex->energy_ = std::make_unique<EnergyAccount>();
+      ex->energy_->load(e.at("energy"));
+    }
   } catch (const nlohmann::json::exception& err) {
     throw StateFileError(path + ": checkpoint header incomplete: " + err.what());
   }

@@ -16,6 +16,7 @@
 
 #include "physics/analysis.h"
 #include "physics/bed.h"
+#include "physics/energy.h"
 #include "physics/scene.h"
 #include "physics/slider.h"
 #include "physics/snapshot.h"
@@ -79,11 +80,16 @@ class Experiment {
   const BedInfo& bed() const { return bed_; }
   double y0() const { return y0_; }
   double travel_m() const;
+  // The energy account (run.energy_balance = true), from the slider's placement on; null otherwise.
+  const EnergyAccount* energy_account() const { return energy_.get(); }
+  // The largest overlap of any step since the slider was placed (rest phase and drive) [m].
+  double max_overlap_m() const { return max_overlap_m_; }
 
  private:
   SignalRow sample() const;
   int heap_count() const;
   void begin_drive_loop();
+  void advance(uint64_t steps);  // World::run, keeping the energy account
 
   // the drive loop's own state (saved in checkpoints)
   struct Loop {
@@ -105,6 +111,8 @@ class Experiment {
   std::vector<double> initial_surface_;  // the untouched bed (bins of d from rear_start_)
   double frame_every_m_ = 0;
   FrameFn on_frame_;
+  std::unique_ptr<EnergyAccount> energy_;
+  double max_overlap_m_ = 0;  // largest overlap of any step since the slider was placed
 };
 
 }  // namespace ss

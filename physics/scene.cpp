@@ -373,6 +373,10 @@ const std::vector<KeyDef>& registry() {
         [](Scene& s) -> double& { return s.run.max_overlap_fraction; }),
       I("run", "threads", "", ge(1), "threads for the force loop and integration",
         [](Scene& s) -> int& { return s.run.threads; }),
+      B("run", "energy_balance",
+        "keep the energy account of the run (drive work, gravity work, kinetic, elastic, dissipated) "
+        "and write it to summary.json; costs one more pass over the contacts per step",
+        [](Scene& s) -> bool& { return s.run.energy_balance; }),
 
       F("window", "ahead_mm", "mm", mm, ge(0),
         "integrate grains this far ahead of the slider front (>= 2 d)",

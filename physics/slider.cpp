@@ -117,6 +117,14 @@ void Slider::disk_position(size_t k, double& wx, double& wy) const {
   wy = dwy_[k];
 }
 
+void Slider::disk_velocity(size_t k, double& vx_out, double& vy_out) const {
+  // V + omega x (r_k - r_com), as in forces()
+  const double c = std::cos(theta), s = std::sin(theta);
+  const double ox = dwx_[k] - (x + c * com_bx_), oy = dwy_[k] - (y + s * com_bx_);
+  vx_out = vx - omega * oy;
+  vy_out = vy + omega * ox;
+}
+
 void Slider::update_disks() {
   const double c = std::cos(theta), s = std::sin(theta);
   for (size_t k = 0; k < disks_.size(); ++k) {

@@ -73,6 +73,14 @@ class Slider final : public Tool {
     double fn, ft, nx, ny;  // normal from the disk to the grain
   };
   const std::vector<Contact>& contacts() const { return contacts_; }
+  // slider-grain candidate pairs with their contact histories (energy accounts, tests)
+  struct Pair {
+    uint32_t disk, grain;
+    PairHistory h;
+  };
+  const std::vector<Pair>& pairs() const { return pairs_; }
+  // velocity of the centre of disk k [m/s]
+  void disk_velocity(size_t k, double& vx_out, double& vy_out) const;
 
   // world positions
   void disk_position(size_t k, double& wx, double& wy) const;
@@ -96,10 +104,6 @@ class Slider final : public Tool {
   std::unique_ptr<ContactLaw> law_;
 
   // slider-grain pair list (rebuilt when a disk moved more than skin/2, or the world rebuilt)
-  struct Pair {
-    uint32_t disk, grain;
-    PairHistory h;
-  };
   std::vector<Pair> pairs_;
   std::vector<Contact> contacts_;
   std::vector<double> ref_x_, ref_y_;

@@ -15,3 +15,14 @@ foreach(room physics render app)
     gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
+
+# Physics that must emerge (ripples): whole runs of small scenes, minutes each, so they get their
+# own executable, a longer timeout and the label "emergent" (`ctest -L emergent` / `-LE emergent`).
+file(GLOB EMERGENT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/emergent/*.cpp)
+if(EMERGENT_TESTS)
+  add_executable(test_emergent ${EMERGENT_TESTS})
+  target_link_libraries(test_emergent PRIVATE sandslider_physics GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_emergent PRIVATE SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>")
+  add_dependencies(test_emergent sandslider)
+  gtest_discover_tests(test_emergent DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400 LABELS emergent)
+endif()

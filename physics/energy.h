@@ -1,0 +1,94 @@
+// The energy account of a run (issue 7, "Hard cases"): what went in, where it is, and what was
+// dissipated, so that a run can show a closed balance
+//
+//   W_drive + W_gravity = dE_kinetic + dE_elastic + D_contacts + L_window
+//
+//   W_drive    work of the drive spring on the slider, sum over steps of F_pull * dx_push
+//              (trapezoid; the spring force is horizontal, dx_push is its application point's)
+//   W_gravity  -(change of m g y) over the mobile grains and the slider's centre of mass
+//   E_kinetic  translation + rotation of the mobile grains and of the slider
+//   E_elastic  1/2 k_N overlap^2 + 1/2 k_T |s|^2 of every touching contact (grain pairs in the
+//              neighbour list and those set aside, side walls, slider disks)
+//   D_contacts energy dissipated by the contacts: the normal dashpot's eta_n v_n^2 and the
+//              tangential force's -F_t . v_t (F_t spring + dashpot, capped on the Coulomb cone; v_t
+//              the slip velocity at the contact), integrated per step (trapezoid, from the step-end
+//              state), minus the change of the tangential springs' energy (which -F_t . v_t also
+//              contains while a contact sticks)
+//   L_window   kinetic energy of the grains frozen when they left the active window (their
+//              velocity is set to zero then: DESIGN.md §2)
+//
+// Everything but D_contacts and L_window comes from states (start and end); these two are
+// accumulated after every World::step(). The residual D_residual = W_drive + W_gravity -
+// dE_kinetic - dE_elastic is what the states say was dissipated; balance_error = D_residual -
+// D_contacts - L_window is what the integrator created (< 0) or lost (> 0) beyond the physics,
+// plus the small parts neither term covers (the normal springs' work integrated by the step, the
+// tangential springs projected onto a turning tangent line, springs erased when a contact opens).
+//
+// The dissipation terms follow the Cundall-Strack law (physics/cundall_strack.cpp, LAMMPS
+// gran/hooke/history); for another law the tally is not available (tally_available = false) and
+// only the residual is reported. The account reads the state and never changes it: a run with
+// the account on is bitwise the run without it.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+namespace ss {
+
+class World;
+class Slider;
+
+struct EnergyState {
+  double kinetic_J = 0, potential_J = 0, elastic_J = 0;
+  double elastic_t_J = 0;  // the tangential springs' part of elastic_J
+  double total() const { return kinetic_J + potential_J + elastic_J; }
+};
+
+// The state energies of the mobile grains, the slider (may be null) and every touching contact.
+EnergyState energy_state(const World& w, const Slider* s);
+// eta_n v_n^2 - F_t . v_t summed over the touching contacts in the present state [W] (see above).
+double dissipation_power(const World& w, const Slider* s);
+
+struct EnergyReport {
+  double drive_work_J = 0, gravity_work_J = 0;
+  double delta_kinetic_J = 0, delta_elastic_J = 0;
+  double dissipated_residual_J = 0;  // W_drive + W_gravity - dE_kinetic - dE_elastic
+  double dissipated_contacts_J = 0;  // the per-step tally D_contacts
+  double window_loss_J = 0;          // L_window
+  double balance_error_J = 0;        // dissipated_residual - dissipated_contacts - window_loss
+  double energy_in_J = 0;            // |W_drive| + |W_gravity|: the scale of the balance
+  double relative_error = 0;         // balance_error / max(energy_in, dissipated_contacts)
+  bool tally_available = true;
+  uint64_t steps = 0;
+  nlohmann::json to_json() const;
+};
+
+class EnergyAccount {
+ public:
+  // Takes the state at the start (call after World::init()).
+  void begin(const World& w, const Slider* s);
+  // Once after every World::step().
+  void after_step(const World& w, const Slider* s);
+  // The balance from the start to the present state.
+  EnergyReport report(const World& w, const Slider* s) const;
+
+  // The accumulators, for checkpoints (a resumed run reports the balance of the whole run).
+  nlohmann::json save() const;
+  void load(const nlohmann::json& j);
+
+ private:
+  void note_freeze_zone(const World& w);
+
+  EnergyState start_;
+  double drive_work_ = 0, dissipated_ = 0, window_loss_ = 0;
+  double last_power_ = 0, last_pull_ = 0, last_push_x_ = 0;
+  uint64_t steps_ = 0, last_builds_ = 0;
+  bool tally_ = true;
+  // active grains near the window's edges and their kinetic energy, from the last step: those a
+  // list rebuild may freeze
+  std::vector<uint32_t> edge_grains_;
+  std::vector<double> edge_ke_;
+};
+
+}  // namespace ss
