@@ -25,6 +25,7 @@ pkg_check_modules(GL REQUIRED IMPORTED_TARGET gl)
 pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
+pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)  # sandslider shell (app/cmd_shell.cpp)
 
 # Each room is one library; a file added to a room is picked up by the glob (re-run cmake).
 # A room with no .cpp yet is an interface library, so the tree builds at every stage.
@@ -65,7 +66,7 @@ function(sandslider_link_physics_whole target)
       "LINKER:--whole-archive,$<TARGET_FILE:sandslider_physics>,--no-whole-archive")
   endif()
 endfunction()
-target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT)
+target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT PkgConfig::READLINE)
 sandslider_link_physics_whole(sandslider)
 
 if(SANDSLIDER_TESTS)

@@ -12,5 +12,6 @@ void add_run_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_figure_command(CLI::App& app);
+void add_shell_command(CLI::App& app);
 
 }  // namespace ss::app

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   ss::app::add_sweep_command(app);
   ss::app::add_collect_command(app);
   ss::app::add_figure_command(app);
+  ss::app::add_shell_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
