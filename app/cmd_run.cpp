@@ -15,12 +15,13 @@
 #include "app/run_output.h"
 #include "physics/experiment.h"
 #include "physics/state_io.h"
+#include "render/context.h"
 
 namespace ss::app {
 
 namespace {
 struct RunArgs {
-  std::string scene, out, cache, resume;
+  std::string scene, out, cache, resume, gl;
   std::vector<std::string> set;
   bool quiet = false;
 };
@@ -34,6 +35,14 @@ std::string file_text(const std::string& path) {
 }
 
 void run_run(RunArgs a) {
+  // --gl: checked before anything runs (the backend itself is only opened at the first frame)
+  if (!a.gl.empty()) {
+    try {
+      (void)parse_backend(a.gl);
+    } catch (const std::invalid_argument& e) {
+      fail(kBadInput, std::string("run: --gl ") + a.gl + ": " + e.what());
+    }
+  }
   // --resume DIR: the scene and overrides come from the checkpoint
   nlohmann::json resume_header;
   const std::string checkpoint = (a.resume.empty() ? std::string() : a.resume + "/checkpoint.state");
@@ -56,6 +65,7 @@ void run_run(RunArgs a) {
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
   }
+  if (!a.gl.empty()) scene.output.gl = a.gl;  // not a --set: a resumed run may switch backends
   const std::string scene_text = file_text(a.scene);
   if (!a.resume.empty() && resume_header.value("scene_text", std::string()) != scene_text)
     fail(kBadInput, a.scene + ": the scene file changed since the checkpoint " + checkpoint +
@@ -182,6 +192,7 @@ void add_run_command(CLI::App& app) {
   c->add_option("--out,-o", args->out, "output folder (default: out/<scene name>)");
   c->add_option("--set", args->set, "override a scene key: section.key=value (repeatable)");
   c->add_option("--cache", args->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
+  c->add_option("--gl", args->gl, "OpenGL backend of the frames: osmesa or egl (default: the scene's output.gl, osmesa)");
   c->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   c->callback([args] { run_run(*args); });
 }

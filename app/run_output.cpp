@@ -42,8 +42,12 @@ void write_topography_csv(const std::string& path, const Signal& topo, const Sig
 // Frames: the renderer draws each snapshot into a reused image, written as
 // DIR/frames/frame_NNNNN.png (atomically), with scene, time, x and version in PNG text chunks.
 // Streamlines and slider force arrows are time averages over the frames so far.
+// The renderer (and with it the offscreen context) is made at the first frame: a scene asking for
+// recordings only builds none, and a scene asking for neither builds no Impl at all (and the
+// experiment then calls no frame callback), so a run without frames pays nothing for rendering
+// (`sandslider bench render` shows it: no offscreen context is created in such a run).
 struct FrameWriter::Impl {
-  Renderer renderer;
+  std::unique_ptr<Renderer> renderer;
   RenderOptions opt;
   Image image;
   std::unique_ptr<FlowField> flow;
@@ -62,6 +66,7 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   o.width = s.output.width_px;
   o.height = s.output.height_px;
   o.camera = Camera::follow(s.output.view_width_m);
+  o.backend = parse_backend(s.output.gl);
   o.validate();
   if (o.layers.count("streamlines")) {
     FlowFieldParams fp;
@@ -107,7 +112,8 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due
   impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
   if (impl_->flow) impl_->flow->accumulate(snap);
   if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
-  impl_->renderer.render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
+  if (!impl_->renderer) impl_->renderer = std::make_unique<Renderer>();
+  impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
   Image& img = impl_->image;
   img.set_text("scene", scene_.name);
   img.set_text("time_s", std::to_string(snap.time_s));

@@ -239,6 +239,7 @@ constexpr std::string_view kLayers[] = {"grains", "slider",        "forces",  "h
                                         "speed",  "streamlines",   "slider_forces", "overlay"};
 // Index = SliderMode value.
 constexpr std::string_view kModes[] = {"free", "rotation_locked", "fixed"};
+constexpr std::string_view kGl[] = {"osmesa", "egl"};
 
 std::string dt_check(double v) {
   if (v > 0.2)
@@ -404,6 +405,10 @@ const std::vector<KeyDef>& registry() {
       F("output", "recording_every_mm", "mm", mm, ge(0),
         "one state recording per this much travel (0 = none)",
         [](Scene& s) -> double& { return s.output.recording_every_m; }),
+      E("output", "gl", "OpenGL backend of the frames: osmesa (Mesa's off-screen API) or egl (surfaceless EGL); "
+        "the same pixels on llvmpipe (`run --gl` overrides it)",
+        kGl, [](const Scene& s) { return s.output.gl == "egl" ? 1 : 0; },
+        [](Scene& s, int v) { s.output.gl = std::string(kGl[v]); }),
   };
   return keys;
 }

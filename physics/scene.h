@@ -102,6 +102,7 @@ struct OutputParams {
   bool video = false;
   double fps = 30.0;
   double recording_every_m = 0.0;        // 0 = no recording
+  std::string gl = "osmesa";             // OpenGL backend of the frames: "osmesa" | "egl"
 };
 
 struct Scene {

@@ -4,7 +4,9 @@
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
 
+#include <atomic>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -205,7 +207,31 @@ class EglContext final : public OffscreenContext {
 
 }  // namespace
 
+namespace {
+std::atomic<long> g_contexts_created{0};
+}
+
+long OffscreenContext::contexts_created() { return g_contexts_created.load(); }
+
+std::string backend_unavailable_reason(Backend b) {
+  static std::mutex m;
+  static std::string reason[2];
+  static bool asked[2] = {false, false};
+  std::lock_guard<std::mutex> lock(m);
+  const int k = b == Backend::osmesa ? 0 : 1;
+  if (!asked[k]) {
+    asked[k] = true;
+    try {
+      OffscreenContext::create(b, 8, 8);
+    } catch (const BackendUnavailable& e) {
+      reason[k] = e.what();
+    }
+  }
+  return reason[k];
+}
+
 std::unique_ptr<OffscreenContext> OffscreenContext::create(Backend backend, int width, int height) {
+  g_contexts_created.fetch_add(1);
   if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
     throw std::invalid_argument("offscreen context: bad size " + std::to_string(width) + "x" + std::to_string(height));
   if (backend == Backend::osmesa) return std::make_unique<OsmesaContext>(width, height);

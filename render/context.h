@@ -27,6 +27,10 @@ struct BackendUnavailable : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// "" when a context of this backend can be created in this process, else the BackendUnavailable
+// message saying what is missing (asked once per backend, then remembered). Tests skip on it.
+std::string backend_unavailable_reason(Backend b);
+
 class OffscreenContext {
  public:
   // Creates a context and its w x h RGBA8 framebuffer (bound, viewport set); it is current on
@@ -47,6 +51,10 @@ class OffscreenContext {
   // i.e. ~28 ms for one 1920x1080 RGBA frame, against 0.6 ms for glReadPixels itself.
   Image read_rgba();
   void read_rgba(Image& out);
+
+  // How many contexts this process has created so far (of either backend): 0 means nothing
+  // here has been initialised (bench render shows a run asking for no frame stays at 0).
+  static long contexts_created();
 
   const GlApi& gl() const { return gl_; }
   Backend backend() const { return backend_; }

@@ -33,6 +33,14 @@ int channel_diff(Rgba a, Rgba b) {
   return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b), std::abs(a.a - b.a)});
 }
 
+// A backend this machine cannot give (e.g. no EGL vendor installed) skips the test with the reason,
+// instead of failing it.
+#define SKIP_WITHOUT_BACKEND(b)                                                                   \
+  do {                                                                                            \
+    const std::string why_ = backend_unavailable_reason(b);                                       \
+    if (!why_.empty()) GTEST_SKIP() << backend_name(b) << " is not available here: " << why_;     \
+  } while (0)
+
 // Writes an image for a human to look at when SANDSLIDER_RENDER_OUT names a directory.
 void maybe_save(const Image& img, const std::string& name) {
   if (const char* dir = std::getenv("SANDSLIDER_RENDER_OUT")) write_png(std::string(dir) + "/" + name, img);
@@ -46,6 +54,7 @@ class Backends : public ::testing::TestWithParam<Backend> {};
 // antialiased rim of one pixel), also far from the origin (x = 2.9 m: positions are turned into
 // pixels in double precision relative to the view).
 TEST_P(Backends, GrainCoversExpectedPixels) {
+  SKIP_WITHOUT_BACKEND(GetParam());
   for (double x0 : {0.0, 2.9}) {
     FrameSnapshot s = empty_snapshot();
     add_grain(s, x0 + 1.0e-3, 1.0e-3, 0.25e-3);
@@ -84,6 +93,7 @@ TEST_P(Backends, GrainCoversExpectedPixels) {
 // Two pressed pairs, forces 1e-4 N and 3e-4 N, scale 1e-5 N/px: chains 10 and 30 px wide; a
 // 5e-6 N contact is drawn 1 px wide with half the ink.
 TEST_P(Backends, ChainWidthsHaveTheForcesRatio) {
+  SKIP_WITHOUT_BACKEND(GetParam());
   FrameSnapshot s = empty_snapshot();
   const double r = 0.25e-3;
   const double f[3] = {1e-4, 3e-4, 5e-6};
@@ -123,6 +133,7 @@ TEST_P(Backends, ChainWidthsHaveTheForcesRatio) {
 // heap: grains faster than heap_speed_fraction * v are red, exactly those (a 1 % margin either
 // side of the threshold, fixed grains never).
 TEST_P(Backends, HeapTurnsExactlyTheFastGrainsRed) {
+  SKIP_WITHOUT_BACKEND(GetParam());
   FrameSnapshot s = empty_snapshot();
   const double thr = s.heap_speed_fraction * s.drive_speed_m_s;
   std::vector<bool> fast;
@@ -159,6 +170,7 @@ TEST_P(Backends, HeapTurnsExactlyTheFastGrainsRed) {
 // The speed colour bar and the scale bar are where the layout says: the bar shows the colour
 // map from its left to its right end, and the scale bar is black and as long as its label says.
 TEST_P(Backends, ColourBarAndScaleBarArePresent) {
+  SKIP_WITHOUT_BACKEND(GetParam());
   SyntheticPileParams pp;
   pp.grains = 1500;
   FrameSnapshot s = synthetic_pile(pp);
@@ -195,6 +207,7 @@ TEST_P(Backends, ColourBarAndScaleBarArePresent) {
 
 // A contact with j < 0 joins the grain to slider disk -1 - j.
 TEST_P(Backends, SliderContactsGoToTheSliderDisk) {
+  SKIP_WITHOUT_BACKEND(GetParam());
   FrameSnapshot s = empty_snapshot();
   add_grain(s, 1e-3, 1e-3, 0.25e-3);
   s.has_slider = true;
@@ -223,6 +236,7 @@ TEST_P(Backends, SliderContactsGoToTheSliderDisk) {
 TEST(Context, BadSizeIsAClearError) {
   EXPECT_THROW(OffscreenContext::create(Backend::osmesa, 0, 10), std::invalid_argument);
   EXPECT_THROW(OffscreenContext::create(Backend::egl, 10, -1), std::invalid_argument);
+  SKIP_WITHOUT_BACKEND(Backend::egl);
   auto c = OffscreenContext::create(Backend::egl, 8, 6);
   EXPECT_NE(c->renderer_string().find("Mesa"), std::string::npos) << c->renderer_string();
   const GlApi& gl = c->gl();
@@ -292,6 +306,8 @@ RenderOptions all_layers(Backend b) {
 }  // namespace
 
 TEST(Render, OsmesaAndEglGiveTheSamePixels) {
+  SKIP_WITHOUT_BACKEND(Backend::osmesa);
+  SKIP_WITHOUT_BACKEND(Backend::egl);
   FullFrame f;
   Renderer ro, re;
   Image a = ro.render(f.s, all_layers(Backend::osmesa), &f.flow, &f.avg);
