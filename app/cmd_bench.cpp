@@ -3,15 +3,28 @@
 // Figures per N on stdout, progress on stderr, DIR/bench_engine.json; the last stdout line is
 //   grain_steps_per_second=G lammps_grain_steps_per_second=L ratio=R
 // for the largest N.
+//
+// sandslider bench render [--grains N] [--size WxH] [--frames F] [--gl osmesa|egl] [--no-run]
+// The renderer's frame time (bench/bench_render.h), PNG included, and what rendering costs a
+// run: the same short run without and with frames (run_cost below). Last stdout line:
+//   ms_per_frame=M target_ms=100
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <filesystem>
 #include <iostream>
+#include <unistd.h>
 
 #include "app/commands.h"
 #include "app/common.h"
+#include "app/run_output.h"
 #include "bench/bench_engine.h"
+#include "bench/bench_render.h"
+#include "physics/experiment.h"
 #include "physics/state_io.h"
 #include "physics/world.h"
+#include "render/context.h"
 
 namespace ss::app {
 
@@ -113,6 +126,111 @@ void run_bench_engine(BenchEngineArgs& a) {
   std::fflush(stdout);
 }
 
+struct BenchRenderArgs {
+  int grains = 20000, frames = 8;
+  std::string size = "1920x1080", gl = "osmesa", cache;
+  bool no_run = false;
+  double run_mm = 6.0;
+};
+
+// The scene of the run-cost measurement: a short bed and track (seconds of simulation), frames
+// of 1280x720 with grains, slider, forces, heap and overlay when asked.
+const char* kRunCostScene =
+    "[scene]\nname = \"bench_render_run\"\n"
+    "[bed]\nlength_mm = 50\nthickness_mm = 3\n[contact]\nkn_N_per_m = 100\n"
+    "[slider]\nlength_mm = 8\nmass_g = 0.0102\n[run]\nrest_time_s = 0.02\n"
+    "[window]\nahead_mm = 5\nbehind_mm = 6\n"
+    "[output]\nwidth_px = 1280\nheight_px = 720\nview_width_mm = 20\n"
+    "layers = [\"grains\", \"slider\", \"forces\", \"heap\", \"overlay\"]\n";
+
+double cpu_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+// One run of the run-cost scene over `mm` of track with a frame every `frames_every_mm` (0 = no
+// frame): wall and CPU seconds of the drive (the bed comes from the cache and is not timed),
+// frames written, and the offscreen contexts created by this process so far.
+struct RunCost {
+  double wall_s = 0, cpu_s = 0;
+  int frames = 0;
+  long contexts = 0;
+  uint64_t steps = 0;
+};
+RunCost run_cost(double mm, double frames_every_mm, const std::string& gl, const std::string& cache,
+                 const std::string& out_dir) {
+  std::vector<std::string> set = {"run.distance_mm=" + std::to_string(mm),
+                                  "output.frames_every_mm=" + std::to_string(frames_every_mm), "output.gl=" + gl};
+  const Scene scene = parse_scene(kRunCostScene, "bench render (built-in run scene)", set);
+  Experiment ex(scene);
+  BedOptions bo;
+  bo.cache_dir = cache;
+  ex.prepare(bo, {});
+  FrameWriter frames(scene, out_dir, kRunCostScene, set, false);
+  if (frames.every_m() > 0)
+    ex.set_frame_callback(frames.every_m(),
+                          [&frames](const World& w, const Slider& s, double x, double due) { frames.frame(w, s, x, due); });
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
+  const ExperimentResult r = ex.run({});
+  frames.finish();
+  RunCost c;
+  c.cpu_s = cpu_seconds() - c0;
+  c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.frames = frames.count();
+  c.contexts = OffscreenContext::contexts_created();
+  c.steps = r.summary.value("steps", uint64_t{0});
+  return c;
+}
+
+void run_bench_render(const BenchRenderArgs& a) {
+  int w = 0, h = 0;
+  Backend backend = Backend::osmesa;
+  char tail = 0;
+  if (std::sscanf(a.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
+    fail(kBadInput, "bench render: --size " + a.size + ": expected WIDTHxHEIGHT in pixels, e.g. 1920x1080");
+  try {
+    backend = parse_backend(a.gl);
+  } catch (const std::invalid_argument& e) {
+    fail(kBadInput, "bench render: --gl " + a.gl + ": " + e.what());
+  }
+  if (a.grains < 1 || a.frames < 1) fail(kUsage, "bench render: --grains and --frames must be at least 1");
+  if (!a.no_run) {
+    // What rendering costs a run. The no-frame run goes first, so that "contexts created" is
+    // read before anything in this process has rendered: FrameWriter builds no renderer and the
+    // experiment calls no frame callback when the scene asks for no frame.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("sandslider_bench_run_" + std::to_string(::getpid()));
+    RunCost none, with;
+    try {
+      std::printf("run cost: the built-in short scene over %.3g mm, without frames and with one frame per mm (1280x720)\n",
+                  a.run_mm);
+      std::fflush(stdout);
+      none = run_cost(a.run_mm, 0.0, a.gl, a.cache, (dir / "none").string());
+      with = run_cost(a.run_mm, 1.0, a.gl, a.cache, (dir / "frames").string());
+    } catch (const SimulationError& e) {
+      fail(kSimulation, e.what());
+    } catch (const std::exception& e) {
+      fail(kOutput, std::string("bench render: ") + e.what());
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    std::printf("run without frames: %llu steps, wall %.3f s, cpu %.3f s, frames 0, offscreen contexts created %ld\n",
+                static_cast<unsigned long long>(none.steps), none.wall_s, none.cpu_s, none.contexts);
+    std::printf("run with frames:    %llu steps, wall %.3f s, cpu %.3f s, frames %d, offscreen contexts created %ld\n",
+                static_cast<unsigned long long>(with.steps), with.wall_s, with.cpu_s, with.frames, with.contexts);
+    if (with.frames > 0)
+      std::printf("rendering cost in the run: %.1f ms wall, %.1f ms cpu per frame (difference of the two runs / frames)\n",
+                  1e3 * (with.wall_s - none.wall_s) / with.frames, 1e3 * (with.cpu_s - none.cpu_s) / with.frames);
+    std::printf("no_frame_run_contexts=%ld\n", none.contexts);
+    std::fflush(stdout);
+  }
+  const int rc = bench_render(a.grains, w, h, a.frames, std::cout, backend);
+  std::cout.flush();
+  if (rc != 0) std::exit(kOutput);
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
@@ -145,6 +263,21 @@ void add_bench_command(CLI::App& app) {
   c->add_flag("--rebuild", a->opt.rebuild_bed, "settle the beds again, ignoring the cache");
   c->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c->callback([a] { run_bench_engine(*a); });
+
+  auto r = std::make_shared<BenchRenderArgs>();
+  CLI::App* rc = b->add_subcommand(
+      "render",
+      "Frame time of the renderer on a synthetic view of N grains with force chains, PNG written each frame, and the "
+      "cost of rendering to a short run (the same run without and with frames); last stdout line: ms_per_frame=M "
+      "target_ms=100");
+  rc->add_option("--grains,-n", r->grains, "grains in the view")->capture_default_str();
+  rc->add_option("--size", r->size, "image size WIDTHxHEIGHT in pixels")->capture_default_str();
+  rc->add_option("--frames,-f", r->frames, "timed frames (after one warm-up frame)")->capture_default_str();
+  rc->add_option("--gl", r->gl, "OpenGL backend: osmesa or egl")->capture_default_str();
+  rc->add_option("--run-mm", r->run_mm, "track length of the run-cost runs [mm]")->capture_default_str();
+  rc->add_flag("--no-run", r->no_run, "skip the run-cost measurement");
+  rc->add_option("--cache", r->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
+  rc->callback([r] { run_bench_render(*r); });
 }
 
 }  // namespace ss::app
