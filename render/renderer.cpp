@@ -80,9 +80,10 @@ flat out vec2 v_r;
 flat out vec4 v_fill;
 flat out vec4 v_line;
 void main() {
-  // One triangle per disk: the equilateral triangle around the circle of radius R.
+  // One triangle per disk: the equilateral triangle around the circle of radius R = r + 1/2, the
+  // edge of the antialiased rim (no pixel centre further out gets any coverage).
   float a = radians(90.0 + 120.0 * float(gl_VertexID % 3));
-  float R = a_geom.z + 1.0;
+  float R = a_geom.z + 0.5;
   vec2 off = 2.0 * R * vec2(cos(a), sin(a));
   vec2 p = a_geom.xy + off;
   v_off = off;
@@ -125,7 +126,10 @@ void main() {
   float hw = a_q.x, ink = 1.0;
   // Lines thinner than a pixel: 1 px wide with proportionally less ink.
   if (hw < 0.5) { ink = max(hw, 0.0) * 2.0; hw = 0.5; }
-  float ext = max(hw, a_q.w) + 1.0;
+  // Round and butt segments: coverage is zero from half a pixel beyond the edge, so the quad
+  // stops there (fewer fragments than a 1 px margin: ~20 % of the frame time of 60 000 thin
+  // chains). Arrow heads keep a 1 px margin, their slanted edges' rim reaches further.
+  float ext = a_q.y > 1.5 ? max(hw, a_q.w) + 1.0 : hw + 0.5;
   // The rectangle [-ext, L + ext] x [-ext, ext]: corner gl_VertexID & 3 of an indexed quad.
   float u = (gl_VertexID & 1) == 0 ? -ext : L + ext;
   float v = (gl_VertexID & 2) == 0 ? -ext : ext;
