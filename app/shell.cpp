@@ -888,7 +888,13 @@ struct Shell::Impl {
             rows.size(), rows.size() == 1 ? "" : "s"));
     say(fmt("    %-16s %13s %13s   %s", "with", "F_n [N]", "F_t [N]", "n"));
     for (const auto& r : rows) say(r);
-    say(fmt("  sum of the contact forces: (%.6e, %.6e) N", sx, sy));
+    std::string weight;
+    if (best > 0) {
+      // a disk of thickness d: m = rho d pi r^2 (World's g)
+      const double r = f.r_m[size_t(best - 1)];
+      weight = fmt("; its weight m g = %.6e N", scene.grains.density_kg_m3 * scene.grains.diameter_m * M_PI * r * r * 9.81);
+    }
+    say(fmt("  sum of the contact forces: (%.6e, %.6e) N", sx, sy) + weight);
   }
 
   void cmd_forces(const Words& a) {
@@ -934,8 +940,27 @@ struct Shell::Impl {
     std::sort(sorted.begin(), sorted.end());
     const auto& cm = f.contacts[imax];
     const std::string other = cm.j >= 0 ? fmt("grain %d", cm.j) : fmt("slider disk %d", -1 - cm.j);
-    say(fmt("|F_n| [N]: mean %.4e, median %.4e, p90 %.4e, p99 %.4e, max %.4e (grain %d - %s)", mean,
-            percentile(sorted, 50), percentile(sorted, 90), percentile(sorted, 99), sorted.back(), cm.i, other.c_str()));
+    // where that contact is: c_i - (r_i - overlap / 2) n
+    std::string at;
+    if (cm.i >= 0 && size_t(cm.i) < f.grain_count()) {
+      const size_t i = size_t(cm.i);
+      double xj = 0, yj = 0, rj = 0;
+      bool ok = false;
+      if (cm.j >= 0 && size_t(cm.j) < f.grain_count()) {
+        xj = f.x_m[size_t(cm.j)], yj = f.y_m[size_t(cm.j)], rj = f.r_m[size_t(cm.j)], ok = true;
+      } else if (cm.j < 0 && size_t(-1 - cm.j) < f.slider_disks.size()) {
+        const auto& dk = f.slider_disks[size_t(-1 - cm.j)];
+        xj = dk.x_m, yj = dk.y_m, rj = dk.r_m, ok = true;
+      }
+      if (ok) {
+        const double overlap = f.r_m[i] + rj - std::hypot(f.x_m[i] - xj, f.y_m[i] - yj);
+        const double k = f.r_m[i] - 0.5 * overlap;
+        at = fmt(", at (%.3f, %.3f) mm", (f.x_m[i] - k * cm.nx) / kMm, (f.y_m[i] - k * cm.ny) / kMm);
+      }
+    }
+    say(fmt("|F_n| [N]: mean %.4e, median %.4e, p90 %.4e, p99 %.4e, max %.4e (grain %d - %s%s)", mean,
+            percentile(sorted, 50), percentile(sorted, 90), percentile(sorted, 99), sorted.back(), cm.i, other.c_str(),
+            at.c_str()));
     say(fmt("|F_t|/F_n: mean %.3f; sliding (|F_t| >= 0.999 mu F_n, mu = %g grains, %g slider): %zu (%.1f %%)",
             ratio_n ? ratio_sum / double(ratio_n) : 0.0, mu_g, mu_s, sliding,
             100.0 * double(sliding) / double(fn.size())));

@@ -290,7 +290,7 @@ TEST(Shell, PickAndForcesOnARecordingMadeHere) {
   EXPECT_NE(forces.find("4 contacts (3 grain-grain incl. floor, 1 grain-slider) among 4 grains (3 mobile and active)"),
             std::string::npos) << forces;
   EXPECT_NE(forces.find("|F_n| [N]: mean 1.2500e-03, median 1.2000e-03, p90 1.4000e-03, p99 1.4000e-03, max "
-                        "1.4000e-03 (grain 2 - slider disk 0)"),
+                        "1.4000e-03 (grain 2 - slider disk 0, at (3.476, 1.000) mm)"),
             std::string::npos) << forces;
   EXPECT_NE(forces.find("coordination number Z = 2.000"), std::string::npos) << forces;
   EXPECT_NE(forces.find("sliding (|F_t| >= 0.999 mu F_n, mu = 0.8 grains, 0.3 slider): 0 (0.0 %)"), std::string::npos)
