@@ -174,9 +174,11 @@ void run_run(RunArgs a) {
     const auto& e = j["energy"];
     auto num = [&](const char* k) { return e[k].is_null() ? std::nan("") : e[k].get<double>(); };
     std::printf(
-        "  max overlap %.3g d; energy: drive work %.4g J + gravity work %.4g J = kinetic %.4g J + elastic %.4g J + "
-        "dissipated %.4g J (contacts %.4g J, window %.3g J); balance error %.3g J = %.2g of the energy in\n",
-        j["max_overlap_over_d"].get<double>(), num("drive_work_J"), num("gravity_work_J"), num("delta_kinetic_J"),
+        "  max overlap %.3g d; energy: drive work %.4g J + imposed-height work %.4g J + gravity work %.4g J = kinetic "
+        "%.4g J + elastic %.4g J + dissipated %.4g J (contacts %.4g J, window %.3g J); balance error %.3g J = %.2g of "
+        "the energy in\n",
+        j["max_overlap_over_d"].get<double>(), num("drive_work_J"), num("imposed_work_J"), num("gravity_work_J"),
+        num("delta_kinetic_J"),
         num("delta_elastic_J"), num("dissipated_residual_J"), num("dissipated_contacts_J"), num("window_loss_J"),
         num("balance_error_J"), num("relative_error"));
   }

@@ -155,6 +155,9 @@ void EnergyAccount::begin(const World& w, const Slider* s) {
   last_power_ = tally_ ? dissipation_power(w, s) : 0.0;
   last_pull_ = s ? s->pull_force_N : 0.0;
   last_push_x_ = s ? s->push_x() : 0.0;
+  imposed_work_ = 0;
+  last_y_ = s ? s->y : 0.0;
+  last_fy_ = s ? s->grain_fy : 0.0;
   steps_ = 0;
   last_builds_ = w.neighbors.builds;
   note_freeze_zone(w);
@@ -167,6 +170,13 @@ void EnergyAccount::after_step(const World& w, const Slider* s) {
     drive_work_ += 0.5 * (last_pull_ + s->pull_force_N) * (px - last_push_x_);
     last_pull_ = s->pull_force_N;
     last_push_x_ = px;
+    if (s->mode() == SliderMode::Fixed) {
+      // the force that holds the height (it keeps the vertical acceleration zero) works as the
+      // slider is lowered: F = m g - F_grains,y
+      imposed_work_ += (s->mass() * w.gravity() - 0.5 * (last_fy_ + s->grain_fy)) * (s->y - last_y_);
+    }
+    last_y_ = s->y;
+    last_fy_ = s->grain_fy;
   }
   if (tally_) {
     const double p = dissipation_power(w, s);
@@ -187,16 +197,18 @@ EnergyReport EnergyAccount::report(const World& w, const Slider* s) const {
   const EnergyState now = energy_state(w, s);
   EnergyReport r;
   r.drive_work_J = drive_work_;
+  r.imposed_work_J = imposed_work_;
   r.gravity_work_J = -(now.potential_J - start_.potential_J);
   r.delta_kinetic_J = now.kinetic_J - start_.kinetic_J;
   r.delta_elastic_J = now.elastic_J - start_.elastic_J;
-  r.dissipated_residual_J = r.drive_work_J + r.gravity_work_J - r.delta_kinetic_J - r.delta_elastic_J;
+  r.dissipated_residual_J =
+      r.drive_work_J + r.imposed_work_J + r.gravity_work_J - r.delta_kinetic_J - r.delta_elastic_J;
   // the tangential springs' energy change is in the power integral: take it out
   r.dissipated_contacts_J = dissipated_ - (now.elastic_t_J - start_.elastic_t_J);
   r.window_loss_J = window_loss_;
   r.tally_available = tally_;
   r.balance_error_J = tally_ ? r.dissipated_residual_J - r.dissipated_contacts_J - r.window_loss_J : 0.0;
-  r.energy_in_J = std::fabs(r.drive_work_J) + std::fabs(r.gravity_work_J);
+  r.energy_in_J = std::fabs(r.drive_work_J) + std::fabs(r.imposed_work_J) + std::fabs(r.gravity_work_J);
   const double scale = std::max(r.energy_in_J, std::fabs(r.dissipated_contacts_J));
   r.relative_error = scale > 0 ? r.balance_error_J / scale : 0.0;
   r.steps = steps_;
@@ -205,6 +217,7 @@ EnergyReport EnergyAccount::report(const World& w, const Slider* s) const {
 
 nlohmann::json EnergyReport::to_json() const {
   return {{"drive_work_J", drive_work_J},
+          {"imposed_work_J", imposed_work_J},
           {"gravity_work_J", gravity_work_J},
           {"delta_kinetic_J", delta_kinetic_J},
           {"delta_elastic_J", delta_elastic_J},
@@ -225,6 +238,9 @@ nlohmann::json EnergyAccount::save() const {
           {"last_power", last_power_},
           {"last_pull", last_pull_},
           {"last_push_x", last_push_x_},
+          {"imposed_work", imposed_work_},
+          {"last_y", last_y_},
+          {"last_fy", last_fy_},
           {"steps", steps_},
           {"last_builds", last_builds_},
           {"tally", tally_},
@@ -241,6 +257,9 @@ void EnergyAccount::load(const nlohmann::json& j) {
   last_power_ = j.at("last_power");
   last_pull_ = j.at("last_pull");
   last_push_x_ = j.at("last_push_x");
+  imposed_work_ = j.at("imposed_work");
+  last_y_ = j.at("last_y");
+  last_fy_ = j.at("last_fy");
   steps_ = j.at("steps");
   last_builds_ = j.at("last_builds");
   tally_ = j.at("tally");

@@ -1,10 +1,12 @@
 // The energy account of a run (issue 7, "Hard cases"): what went in, where it is, and what was
 // dissipated, so that a run can show a closed balance
 //
-//   W_drive + W_gravity = dE_kinetic + dE_elastic + D_contacts + L_window
+//   W_drive (+ W_imposed) + W_gravity = dE_kinetic + dE_elastic + D_contacts + L_window
 //
 //   W_drive    work of the drive spring on the slider, sum over steps of F_pull * dx_push
 //              (trapezoid; the spring force is horizontal, dx_push is its application point's)
+//   W_imposed  slider.mode = fixed only: work of the force that holds the slider's height while
+//              it is lowered to slider.fixed_depth_mm (m g - the grains' vertical force, times dy)
 //   W_gravity  -(change of m g y) over the mobile grains and the slider's centre of mass
 //   E_kinetic  translation + rotation of the mobile grains and of the slider
 //   E_elastic  1/2 k_N overlap^2 + 1/2 k_T |s|^2 of every touching contact (grain pairs in the
@@ -17,8 +19,8 @@
 //   L_window   kinetic energy of the grains frozen when they left the active window (their
 //              velocity is set to zero then: DESIGN.md §2)
 //
-// Everything but D_contacts and L_window comes from states (start and end); these two are
-// accumulated after every World::step(). The residual D_residual = W_drive + W_gravity -
+// Everything but the works, D_contacts and L_window comes from states (start and end); these are
+// accumulated after every World::step(). The residual D_residual = W_drive + W_imposed + W_gravity -
 // dE_kinetic - dE_elastic is what the states say was dissipated; balance_error = D_residual -
 // D_contacts - L_window is what the integrator created (< 0) or lost (> 0) beyond the physics,
 // plus the small parts neither term covers (the normal springs' work integrated by the step, the
@@ -52,12 +54,13 @@ double dissipation_power(const World& w, const Slider* s);
 
 struct EnergyReport {
   double drive_work_J = 0, gravity_work_J = 0;
+  double imposed_work_J = 0;         // mode fixed: work of the force that imposes the height
   double delta_kinetic_J = 0, delta_elastic_J = 0;
-  double dissipated_residual_J = 0;  // W_drive + W_gravity - dE_kinetic - dE_elastic
+  double dissipated_residual_J = 0;  // W_drive + W_imposed + W_gravity - dE_kinetic - dE_elastic
   double dissipated_contacts_J = 0;  // the per-step tally D_contacts
   double window_loss_J = 0;          // L_window
   double balance_error_J = 0;        // dissipated_residual - dissipated_contacts - window_loss
-  double energy_in_J = 0;            // |W_drive| + |W_gravity|: the scale of the balance
+  double energy_in_J = 0;            // |W_drive| + |W_imposed| + |W_gravity|: the scale of the balance
   double relative_error = 0;         // balance_error / max(energy_in, dissipated_contacts)
   bool tally_available = true;
   uint64_t steps = 0;
@@ -81,8 +84,8 @@ class EnergyAccount {
   void note_freeze_zone(const World& w);
 
   EnergyState start_;
-  double drive_work_ = 0, dissipated_ = 0, window_loss_ = 0;
-  double last_power_ = 0, last_pull_ = 0, last_push_x_ = 0;
+  double drive_work_ = 0, dissipated_ = 0, window_loss_ = 0, imposed_work_ = 0;
+  double last_power_ = 0, last_pull_ = 0, last_push_x_ = 0, last_y_ = 0, last_fy_ = 0;
   uint64_t steps_ = 0, last_builds_ = 0;
   bool tally_ = true;
   // active grains near the window's edges and their kinetic energy, from the last step: those a

@@ -84,7 +84,10 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
   // rest under its own weight, no drive
   // At least rest_time_s, then until the slider is at rest (every point slower than 0.1 mm/s),
   // at most ten times as long: y0 is the altitude of a slider resting on the bed.
-  const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(s.run.rest_time_s / world_->dt()));
+  // (mode fixed: plus the time to lower the slider to its depth)
+  double rest_time = s.run.rest_time_s;
+  if (s.slider.mode == SliderMode::Fixed) rest_time += s.slider.fixed_depth_m / Slider::kFixedLoweringSpeed;
+  const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(rest_time / world_->dt()));
   advance(rest_steps);
   const double v_rest = 1e-4, half_l = 0.5 * s.slider.length_m;
   for (uint64_t extra = 0; extra < 9 * rest_steps; extra += 1000) {
@@ -101,9 +104,47 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
   slider_->start_drive(s.drive.speed_m_s);
 }
 
+void Experiment::step_world() {
+  try {
+    world_->step();
+  } catch (const SimulationError& e) {
+    // The world names grains; when the deepest overlap is a slider disk's, say so and what to
+    // change (the slider has no grain index of its own).
+    const Slider::MaxOverlap& mo = slider_->max_overlap;
+    const double d = scene_.grains.diameter_m, lim = scene_.run.max_overlap_fraction * d;
+    const bool fixed = scene_.slider.mode == SliderMode::Fixed;
+    std::ostringstream im;
+    im << "the slider's height is imposed (slider.mode = fixed, slider.fixed_depth_mm = "
+       << scene_.slider.fixed_depth_m * 1e3
+       << "): grains pressed between it and the floor cannot give way; lower slider.fixed_depth_mm or use "
+          "slider.mode = free";
+    const std::string imposed = im.str();
+    if (mo.overlap_m <= lim || mo.overlap_m < world_->last_stats.max_overlap_m) {
+      // a grain-grain pair: with an imposed slider, that is what loads it
+      if (fixed && world_->last_stats.max_overlap_m > lim) throw SimulationError(std::string(e.what()) + "; " + imposed);
+      throw;
+    }
+    const GrainState& g = world_->grains;
+    const uint32_t i = mo.grain;
+    static const char* parts[] = {"bottom plate", "spatula", "rear plate", "lid"};
+    std::ostringstream os;
+    os << "blow-up at step " << g.step << " (t = " << g.time_s << " s): grain " << i << " and slider disk " << mo.disk
+       << " (" << parts[slider_->disks()[mo.disk].part] << ") overlap by " << mo.overlap_m / d
+       << " d (limit run.max_overlap_fraction = " << scene_.run.max_overlap_fraction << "); grain " << i << " at ("
+       << g.x[i] * 1e3 << ", " << g.y[i] * 1e3 << ") mm moving at (" << g.vx[i] * 1e3 << ", " << g.vy[i] * 1e3
+       << ") mm/s; ";
+    if (fixed)
+      os << imposed;
+    else
+      os << "the slider presses the grain harder than contact.kn_N_per_m = " << scene_.contact.kn_N_per_m
+         << " holds; lower slider.mass_g or drive.speed_mm_s, raise contact.kn_N_per_m, or reduce run.dt_over_tc";
+    throw SimulationError(os.str());
+  }
+}
+
 void Experiment::advance(uint64_t steps) {
   for (uint64_t k = 0; k < steps; ++k) {
-    world_->step();
+    step_world();
     max_overlap_m_ = std::max(max_overlap_m_, world_->last_stats.max_overlap_m);
     if (energy_) energy_->after_step(*world_, slider_);
   }
@@ -180,7 +221,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
       break;
     }
     const uint64_t k = loop_.k;
-    w.step();
+    step_world();
     max_overlap_m_ = std::max(max_overlap_m_, w.last_stats.max_overlap_m);
     if (energy_) energy_->after_step(w, slider_);
     if (std::fabs(slider_->theta) > 0.5 * M_PI) {

@@ -90,6 +90,7 @@ class Experiment {
   int heap_count() const;
   void begin_drive_loop();
   void advance(uint64_t steps);  // World::run, keeping the energy account
+  void step_world();             // World::step, with a blow-up at the slider named as such
 
   // the drive loop's own state (saved in checkpoints)
   struct Loop {

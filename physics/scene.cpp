@@ -338,7 +338,8 @@ const std::vector<KeyDef>& registry() {
       F("slider", "drop_height_mm", "mm", mm, ge(0), "start this high above the bed surface",
         [](Scene& s) -> double& { return s.slider.drop_height_m; }),
       F("slider", "fixed_depth_mm", "mm", mm, ge(0),
-        "mode fixed: the bottom this far below the bed surface",
+        "mode fixed: the bottom disks' lowest points this far below the mean surface under them (lowered there at 10 mm/s "
+        "during the rest phase)",
         [](Scene& s) -> double& { return s.slider.fixed_depth_m; }),
       F("slider", "start_x_mm", "mm", mm, ge(0),
         "plate middle at the start (0 = automatic: the rear plate just clear of the window's behind extent)",

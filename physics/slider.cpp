@@ -168,8 +168,32 @@ void Slider::place_on_bed(const World& w, double x_m) {
   if (!std::isfinite(ymin)) throw std::runtime_error("slider placed where there is no bed below it");
   const auto& sp = w.scene().slider;
   y = ymin + sp.drop_height_m;
-  if (mode_ == SliderMode::Fixed) y = ymin - sp.fixed_depth_m;
   fixed_y_ = y;
+  // mode fixed: placed touching the surface, then lowered to its depth (first_half): set down at
+  // once, its disks would overlap the grains by up to the depth, and a few tenths of d of
+  // overlap launch grains at metres per second
+  // (the depth is measured from the mean surface under the bottom plate: the height of the bed's
+  // top under each bottom disk, averaged)
+  if (mode_ == SliderMode::Fixed) {
+    double top_sum = 0, r_bottom = 0;
+    int n = 0;
+    for (const auto& dk : disks_) {
+      if (dk.part != SliderDisk::Bottom) continue;
+      const double xk = x + dk.bx;
+      double top = -std::numeric_limits<double>::infinity();
+      for (size_t j = 0; j < g.size(); ++j) {
+        const double dx = g.x[j] - xk;
+        if (std::fabs(dx) < g.r[j]) top = std::max(top, g.y[j] + std::sqrt(g.r[j] * g.r[j] - dx * dx));
+      }
+      if (!std::isfinite(top)) continue;
+      top_sum += top;
+      r_bottom = dk.r;
+      ++n;
+    }
+    if (n == 0) throw std::runtime_error("slider placed where there is no bed below it");
+    y = ymin;
+    fixed_y_ = std::min(ymin, top_sum / n + r_bottom - sp.fixed_depth_m);
+  }
   vx = vy = omega = 0.0;
   gravity_ = w.gravity();
   update_disks();
@@ -201,6 +225,7 @@ void Slider::first_half(World& w, double dt) {
   vx += h * ax;
   vy += h * ay;
   omega += h * al;
+  const double y_before = y;
   // move the centre of mass, then rebuild the origin from it
   const double c0 = std::cos(theta), s0 = std::sin(theta);
   double xc = x + c0 * com_bx_, yc = y + s0 * com_bx_;
@@ -210,7 +235,11 @@ void Slider::first_half(World& w, double dt) {
   const double c1 = std::cos(theta), s1 = std::sin(theta);
   x = xc - c1 * com_bx_;
   y = yc - s1 * com_bx_;
-  if (mode_ == SliderMode::Fixed) y = fixed_y_;
+  if (mode_ == SliderMode::Fixed) {
+    // imposed: lowered at kFixedLoweringSpeed to fixed_y_, then held; vy is that motion's
+    y = std::max(fixed_y_, y_before - kFixedLoweringSpeed * dt);
+    vy = (y - y_before) / dt;
+  }
   if (driving) drive_t += dt;
   update_disks();
   // the active window follows the slider
@@ -347,6 +376,7 @@ void Slider::forces(World& w, double dt) {
   const double xc = x + c * com_bx_, yc = y + s * com_bx_;
   grain_fx = grain_fy = grain_torque = 0.0;
   touching_bottom = touching_front = touching_rear = 0;
+  max_overlap = MaxOverlap{};
   std::fill(disk_fx.begin(), disk_fx.end(), 0.0);
   std::fill(disk_fy.begin(), disk_fy.end(), 0.0);
   std::vector<uint8_t> touched(disks_.size(), 0);
@@ -379,6 +409,7 @@ void Slider::forces(World& w, double dt) {
     const double rr = std::sqrt(rsq);
     contacts_.push_back({k, i, f.fn, f.ft, dx / rr, dy / rr});
     const double overlap = rs - rr;
+    if (overlap > max_overlap.overlap_m) max_overlap = MaxOverlap{overlap, k, i};
     if (overlap > w.last_stats.max_overlap_m) {
       w.last_stats.max_overlap_m = overlap;
       w.last_stats.max_i = i;
@@ -404,7 +435,6 @@ void Slider::second_half(World&, double dt) {
   vy += h * ay;
   omega += h * al;
   if (mode_ != SliderMode::Free) omega = 0.0;
-  if (mode_ == SliderMode::Fixed) vy = 0.0;
 }
 
 }  // namespace ss

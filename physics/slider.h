@@ -57,6 +57,11 @@ class Slider final : public Tool {
   double grain_fx = 0, grain_fy = 0, grain_torque = 0;
   int touching_bottom = 0, touching_front = 0, touching_rear = 0;
   bool rear_corner_touching = false;   // disk 0, the rear end of the bottom plate
+  // the deepest slider-grain overlap of this step (blow-up messages)
+  struct MaxOverlap {
+    double overlap_m = 0;
+    uint32_t disk = 0, grain = 0;
+  } max_overlap;
   std::vector<double> disk_fx, disk_fy;  // per disk, this step
 
   // --- model ---
@@ -66,6 +71,11 @@ class Slider final : public Tool {
   double com_bx() const { return com_bx_; }
   double length() const { return length_; }
   SliderMode mode() const { return mode_; }
+  // mode fixed: placed touching the bed, the slider is lowered at this speed to its depth
+  // (slider.fixed_depth_mm) during the rest phase
+  static constexpr double kFixedLoweringSpeed = 10e-3;  // [m/s]
+  bool lowering() const { return mode_ == SliderMode::Fixed && y > fixed_y_; }
+  double fixed_y() const { return fixed_y_; }
 
   // touching slider-grain pairs of the last force evaluation (for snapshots)
   struct Contact {

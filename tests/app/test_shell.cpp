@@ -207,9 +207,9 @@ TEST(Shell, PickInASceneFindsTheGrainAndItsContactsWithTheSnapshotForces) {
   const auto out = output_of(r2.out, cmd);
   ASSERT_GE(out.size(), 3u) << r2.out;
   EXPECT_EQ(out[0].rfind("grain " + std::to_string(g) + " (mobile", 0), 0u) << out[0];
-  EXPECT_NE(out[1].find(std::to_string(n[g]) + " contacts"), std::string::npos) << out[1];
   // every contact of g, with the other body, F_n and F_t as in the snapshot
   const std::string text = joined(out);
+  EXPECT_NE(text.find("  " + std::to_string(n[g]) + " contacts (force on it"), std::string::npos) << text;
   for (const auto& c : f.contacts) {
     if (c.i != int(g) && c.j != int(g)) continue;
     const int other = c.i == int(g) ? c.j : c.i;
