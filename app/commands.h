@@ -13,5 +13,7 @@ void add_sweep_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_figure_command(CLI::App& app);
 void add_shell_command(CLI::App& app);
+void add_render_command(CLI::App& app);
+void add_export_command(CLI::App& app);
 
 }  // namespace ss::app

@@ -341,6 +341,53 @@ std::vector<std::string> plplot_devices() {
   return out;
 }
 
+Image plplot_mem_image(int width, int height, const std::function<void(plstream&)>& setup,
+                       const std::function<void(plstream&)>& draw_fn) {
+  // PLplot's memory device rasterises 1-pixel lines and Hershey text: draw 3x larger, thicken
+  // by one pixel, average 3x3 blocks: antialiased lines about 1 output pixel wide.
+  constexpr int S = 3;
+  const int W = width * S, H = height * S;
+  std::vector<unsigned char> buf(static_cast<size_t>(W) * H * 3, 255);
+  {
+    plstream pls;
+    pls.sexit(on_plplot_exit);
+    pls.sdev("mem");
+    pls.smem(W, H, buf.data());
+    if (setup) setup(pls);
+    pls.init();
+    draw_fn(pls);
+  }
+  std::vector<unsigned char> thick(buf.size());
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      int best = 766;
+      const unsigned char* bp = nullptr;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= H || xx >= W) continue;
+          const unsigned char* p = &buf[(static_cast<size_t>(yy) * W + xx) * 3];
+          const int v = p[0] + p[1] + p[2];
+          if (v < best) best = v, bp = p;
+        }
+      std::memcpy(&thick[(static_cast<size_t>(y) * W + x) * 3], bp, 3);
+    }
+  Image img(width, height, Rgba{255, 255, 255, 255});
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      int sum[3] = {0, 0, 0};
+      for (int j = 0; j < S; ++j)
+        for (int i = 0; i < S; ++i) {
+          const unsigned char* p = &thick[(static_cast<size_t>(y * S + j) * W + (x * S + i)) * 3];
+          for (int c = 0; c < 3; ++c) sum[c] += p[c];
+        }
+      img.set(x, y,
+              Rgba{static_cast<uint8_t>((sum[0] + S * S / 2) / (S * S)), static_cast<uint8_t>((sum[1] + S * S / 2) / (S * S)),
+                   static_cast<uint8_t>((sum[2] + S * S / 2) / (S * S)), 255});
+    }
+  return img;
+}
+
 std::string make_figure(const FigureOptions& opt) {
   // the table
   fs::path in = opt.input;
@@ -423,48 +470,9 @@ std::string make_figure(const FigureOptions& opt) {
   const std::string subtitle = "sweep " + pl_escape(sweep_name) + "; error bars: standard deviation over seeds";
 
   if (dev == "mem") {
-    // PLplot's memory device rasterises 1-pixel lines and Hershey text: draw 3x larger, thicken
-    // by one pixel, average 3x3 blocks: antialiased lines about 1 output pixel wide.
-    constexpr int S = 3;
-    const int W = opt.width * S, H = opt.height * S;
-    std::vector<unsigned char> buf(static_cast<size_t>(W) * H * 3, 255);
-    {
-      plstream pls;
-      pls.sexit(on_plplot_exit);
-      pls.sdev("mem");
-      pls.smem(W, H, buf.data());
-      set_palette(pls);
-      pls.init();
-      draw(pls, spec, series, title, subtitle, logx);
-    }
-    std::vector<unsigned char> thick(buf.size());
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        int best = 766;
-        const unsigned char* bp = nullptr;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int yy = y + dy, xx = x + dx;
-            if (yy < 0 || xx < 0 || yy >= H || xx >= W) continue;
-            const unsigned char* p = &buf[(static_cast<size_t>(yy) * W + xx) * 3];
-            const int v = p[0] + p[1] + p[2];
-            if (v < best) best = v, bp = p;
-          }
-        std::memcpy(&thick[(static_cast<size_t>(y) * W + x) * 3], bp, 3);
-      }
-    Image img(opt.width, opt.height, Rgba{255, 255, 255, 255});
-    for (int y = 0; y < opt.height; ++y)
-      for (int x = 0; x < opt.width; ++x) {
-        int sum[3] = {0, 0, 0};
-        for (int j = 0; j < S; ++j)
-          for (int i = 0; i < S; ++i) {
-            const unsigned char* p = &thick[(static_cast<size_t>(y * S + j) * W + (x * S + i)) * 3];
-            for (int c = 0; c < 3; ++c) sum[c] += p[c];
-          }
-        img.set(x, y,
-                Rgba{static_cast<uint8_t>((sum[0] + S * S / 2) / (S * S)), static_cast<uint8_t>((sum[1] + S * S / 2) / (S * S)),
-                     static_cast<uint8_t>((sum[2] + S * S / 2) / (S * S)), 255});
-      }
+    Image img = plplot_mem_image(
+        opt.width, opt.height, [](plstream& pls) { set_palette(pls); },
+        [&](plstream& pls) { draw(pls, spec, series, title, subtitle, logx); });
     img.set_text("Software", std::string("sandslider ") + SANDSLIDER_VERSION + " figure (PLplot)");
     img.set_text("Title", title);
     img.set_text("Source", fs::absolute(in).lexically_normal().string());

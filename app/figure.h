@@ -6,9 +6,14 @@
 // mostly unstable (ripples), open symbols mostly stable ones.
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "render/image.h"
+
+class plstream;
 
 namespace ss::app {
 
@@ -32,5 +37,12 @@ std::string make_figure(const FigureOptions& opt);
 
 // PLplot's output devices available here (plgDevs).
 std::vector<std::string> plplot_devices();
+
+// A width x height RGB(A) image drawn by PLplot's mem device at 3x, its lines thickened by one
+// pixel and 3x3 blocks averaged: antialiased lines and Hershey text about one output pixel wide
+// (the mem device alone draws aliased 1-pixel lines). `setup` runs after the device is chosen and
+// before plinit (palette, options); `draw` after plinit. Used by `figure` and the teaching layout.
+Image plplot_mem_image(int width, int height, const std::function<void(plstream&)>& setup,
+                       const std::function<void(plstream&)>& draw);
 
 }  // namespace ss::app

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   ss::app::add_collect_command(app);
   ss::app::add_figure_command(app);
   ss::app::add_shell_command(app);
+  ss::app::add_render_command(app);
+  ss::app::add_export_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

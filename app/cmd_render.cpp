@@ -1,0 +1,330 @@
+// sandslider render RECORDING [--frames a:b:step] [--layers ...] [--camera ...] [--size WxH]
+//                   [--gl osmesa|egl] [--fps N] [--crf Q] [--layout scene|teaching] --out DIR|FILE.mp4|FILE.png
+// Re-renders frames of a recording (physics/recording.h) with any layers and camera, without
+// simulating again: PNG frames into a folder, one MP4, or one PNG. docs/teaching.md.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <fstream>
+
+#include "app/commands.h"
+#include "app/common.h"
+#include "app/render_options.h"
+#include "app/replay.h"
+#include "app/teaching.h"
+#include "physics/coarse_grain.h"
+#include "render/renderer.h"
+#include "render/video.h"
+
+namespace fs = std::filesystem;
+
+namespace ss::app {
+
+namespace {
+
+struct RenderArgs {
+  std::string recording, frames, layers, camera, size, gl = "osmesa", out, layout = "scene", traces = "auto";
+  double fps = 0;
+  int crf = 20;
+  std::string preset = "medium";
+  bool quiet = false;
+};
+
+enum class OutKind { folder, video, png };
+
+std::string lower_ext(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
+}
+
+// The traces of the teaching layout: the run's signals.csv beside the recording when there is one
+// (auto) and asked for (signals); else computed from every readable frame of the recording.
+Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std::string& mode, bool quiet) {
+  const fs::path dir = fs::path(rec.path()).parent_path();
+  const fs::path signals = (dir.empty() ? fs::path(".") : dir) / "signals.csv";
+  if (mode != "auto" && mode != "signals" && mode != "frames")
+    fail(kBadInput, "--traces " + mode + ": one of auto, signals, frames");
+  if (mode == "signals" || (mode == "auto" && fs::exists(signals))) {
+    if (!fs::exists(signals))
+      fail(kBadInput, "--traces signals: no " + signals.string() + " beside the recording (the run writes it there)");
+    try {
+      Traces t = traces_from_signals_csv(signals.string());
+      // a signals.csv of another run would draw wrong traces: it must cover the recording's x
+      const double x_last = rec.info(rec.frames() - 1).travel_x_m * 1e3;
+      if (t.rows.empty() || (std::isfinite(x_last) && t.rows.back().x_mm + 1.0 < x_last)) {
+        if (mode == "signals")
+          fail(kBadInput, signals.string() + ": ends at x = " + std::to_string(t.rows.empty() ? 0.0 : t.rows.back().x_mm) +
+                              " mm, before the recording's last frame (x = " + std::to_string(x_last) + " mm)");
+        std::cerr << "sandslider render: " << signals.string()
+                  << " does not cover the recording (another run's?): traces from the frames instead" << std::endl;
+      } else {
+        return t;
+      }
+    } catch (const std::runtime_error& e) {
+      fail(kBadInput, e.what());
+    }
+  }
+  // from the frames: y0 is the resting altitude, i.e. the slider's y in the frame at x = 0 (the
+  // run records one there), or summary.json's y0_mm
+  double y0 = std::nan("");
+  std::string y0_from;
+  {
+    std::ifstream sj((dir.empty() ? fs::path(".") : dir) / "summary.json");
+    if (sj) {
+      try {
+        const auto j = nlohmann::json::parse(sj);
+        if (j.contains("y0_mm") && j["y0_mm"].is_number()) {
+          y0 = j["y0_mm"].get<double>() * 1e-3;
+          y0_from = "summary.json y0_mm";
+        }
+      } catch (const nlohmann::json::exception&) {
+      }
+    }
+  }
+  Traces t;
+  t.source = rec.path() + " (frames)";
+  Progress prog("render: traces", quiet);
+  for (size_t k = 0; k < rec.frames(); ++k) {
+    FrameSnapshot f;
+    try {
+      f = rec.read(k);
+    } catch (const RecordingError&) {
+      continue;  // reported when the frame itself is rendered
+    }
+    const double x = rec.info(k).travel_x_m;
+    if (std::isnan(y0)) {
+      y0 = f.slider_y_m;
+      y0_from = std::fabs(x) < 1e-9 ? "frame at x = 0" : "";
+      if (y0_from.empty())
+        std::cerr << "sandslider render: warning: the recording has no frame at x = 0 and no summary.json is beside "
+                     "it: y - y0 and h - h0 are measured from the first frame's altitude"
+                  << std::endl;
+    }
+    t.rows.push_back(trace_row_from_frame(f, x, y0, scene.slider.length_m));
+    prog.update(double(k + 1) / double(rec.frames()), "frame " + std::to_string(k));
+  }
+  return t;
+}
+
+void run_render(const RenderArgs& a) {
+  if (a.out.empty()) fail(kUsage, "render: --out DIR|FILE.mp4|FILE.png is required");
+  auto rec_ptr = open_recording(a.recording, "render");
+  const RecordingReader& rec = *rec_ptr;
+  std::string warning;
+  const Scene scene = recording_scene(rec, &warning);
+  if (!warning.empty()) std::cerr << "sandslider render: warning: " << warning << std::endl;
+
+  // options
+  FrameRange range;
+  FrameSelection sel;
+  RenderOptions opt;
+  int W = scene.output.width_px, H = scene.output.height_px;
+  const bool teaching = a.layout == "teaching";
+  if (a.layout != "scene" && a.layout != "teaching") fail(kBadInput, "--layout " + a.layout + ": one of scene, teaching");
+  try {
+    if (!a.frames.empty()) range = parse_frame_range(a.frames);
+    sel = select_frames(rec, range);
+    opt.layers = a.layers.empty() ? std::set<std::string>(scene.output.layers.begin(), scene.output.layers.end())
+                                  : parse_layers(a.layers);
+    if (!a.size.empty()) parse_size(a.size, W, H);
+    else if (teaching) H = 2 * ((H * 4 / 3 + 1) / 2);  // room for the traces under the scene's own frame
+    opt.backend = parse_gl(a.gl);
+  } catch (const std::invalid_argument& e) {
+    fail(kBadInput, e.what());
+  }
+  const std::string ext = lower_ext(a.out);
+  OutKind kind = OutKind::folder;
+  if (ext == ".mp4") kind = OutKind::video;
+  else if (ext == ".png") kind = OutKind::png;
+  else if (!ext.empty() && !fs::is_directory(a.out))
+    fail(kBadInput, "--out " + a.out + ": render writes a folder of PNG frames, FILE.mp4 or FILE.png (not " + ext + ")");
+  if (kind == OutKind::png && sel.frames.size() + sel.missing != 1)
+    fail(kBadInput, "--out " + a.out + ": one PNG takes one frame, --frames " + (a.frames.empty() ? std::string("(all)") : a.frames) +
+                        " gives " + std::to_string(sel.frames.size() + sel.missing) + "; give a folder or FILE.mp4");
+  if (kind == OutKind::video) {
+    if (W % 2 || H % 2) {
+      if (!a.size.empty())
+        fail(kBadInput, "--size " + a.size + ": an H.264 video (yuv420p) needs an even width and height");
+      W += W % 2;
+      H += H % 2;
+    }
+  }
+  const double fps = a.fps > 0 ? a.fps : scene.output.fps;
+  if (!(fps > 0) || fps > 240) fail(kBadInput, "--fps " + std::to_string(a.fps) + ": between 0 and 240 frames per second");
+  if (a.crf < 0 || a.crf > 51) fail(kBadInput, "--crf " + std::to_string(a.crf) + ": between 0 (lossless) and 51");
+  const int scene_h = teaching ? teaching_scene_height(H) : H;
+  if (teaching && (H - scene_h < 120 || W < 200))
+    fail(kBadInput, "--layout teaching: the frame " + std::to_string(W) + "x" + std::to_string(H) +
+                        " leaves too little room for the traces (give --size of at least 400x300)");
+  opt.width = W;
+  opt.height = scene_h;
+  try {
+    opt.camera = a.camera.empty() ? Camera::follow(scene.output.view_width_m) : parse_camera(a.camera, W, scene_h);
+    opt.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(kBadInput, e.what());
+  }
+
+  // teaching traces, over the whole recording
+  Traces traces;
+  double x_min_mm = 0, x_max_mm = 1;
+  if (teaching) {
+    traces = teaching_traces(rec, scene, a.traces, a.quiet);
+    x_min_mm = std::min(0.0, traces.rows.empty() ? 0.0 : traces.rows.front().x_mm);
+    x_max_mm = traces.rows.empty() ? 1.0 : traces.rows.back().x_mm;
+    const double xl = rec.info(rec.frames() - 1).travel_x_m * 1e3;
+    if (std::isfinite(xl)) x_max_mm = std::max(x_max_mm, xl);
+    if (!a.quiet) std::cerr << "sandslider render: traces from " << traces.source << std::endl;
+  }
+
+  // outputs
+  std::vector<std::string> names;
+  std::string naming;
+  std::unique_ptr<VideoWriter> video;
+  try {
+    if (kind == OutKind::folder) {
+      make_out_dir(a.out);
+      names = frame_file_names(rec, scene, sel.frames, &naming);
+    }
+    if (kind == OutKind::video && !sel.frames.empty()) {
+      VideoOptions vo;
+      vo.crf = a.crf;
+      vo.preset = a.preset;
+      video = std::make_unique<VideoWriter>(a.out, W, H, fps, vo);
+    }
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+
+  // time averages (streamlines, slider_forces) over every frame from the first one rendered
+  std::unique_ptr<FlowField> flow;
+  if (opt.layers.count("streamlines")) flow = std::make_unique<FlowField>(frame_flow_params(scene));
+  SliderForceProfile forces;
+  const bool averages = flow || opt.layers.count("slider_forces");
+  size_t next_avg = sel.frames.empty() ? 0 : sel.frames.front();
+
+  Renderer renderer;
+  Image image;
+  Progress prog("render", a.quiet);
+  std::vector<std::string> lost;
+  size_t done = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < sel.frames.size(); ++i) {
+    const size_t k = sel.frames[i];
+    FrameSnapshot f;
+    try {
+      if (averages)
+        for (; next_avg < k; ++next_avg) {
+          const FrameSnapshot g = rec.read(next_avg);
+          if (flow) flow->accumulate(g);
+          if (opt.layers.count("slider_forces")) forces.accumulate(g);
+        }
+      f = rec.read(k);
+      if (averages && next_avg == k) {
+        if (flow) flow->accumulate(f);
+        if (opt.layers.count("slider_forces")) forces.accumulate(f);
+        ++next_avg;
+      }
+    } catch (const RecordingError& e) {
+      lost.push_back(e.what());
+      if (averages) next_avg = k + 1;
+      continue;
+    }
+    const double x_m = rec.info(k).travel_x_m;
+    try {
+      renderer.render_into(image, f, opt, flow.get(), &forces);
+    } catch (const BackendUnavailable& e) {
+      fail(kOutput, "--gl " + a.gl + ": " + e.what());
+    } catch (const std::exception& e) {
+      fail(kOutput, std::string("render: ") + e.what());
+    }
+    Image composed;
+    Image* out_img = &image;
+    if (teaching) {
+      try {
+        composed = stack_images(image, teaching_plot(traces, x_m * 1e3, x_min_mm, x_max_mm, W, H - scene_h));
+      } catch (const std::exception& e) {
+        fail(kOutput, e.what());
+      }
+      out_img = &composed;
+    }
+    Image& img = *out_img;
+    img.text.clear();
+    img.set_text("scene", scene.name);
+    img.set_text("time_s", std::to_string(f.time_s));
+    img.set_text("x_mm", std::to_string(x_m * 1e3));
+    img.set_text("version", SANDSLIDER_VERSION);
+    img.set_text("recording", rec.path());
+    img.set_text("frame", std::to_string(k));
+    std::string layers;
+    for (const auto& l : opt.layers) layers += (layers.empty() ? "" : ",") + l;
+    img.set_text("layers", layers);
+    if (teaching) img.set_text("layout", "teaching; traces from " + traces.source);
+    try {
+      if (kind == OutKind::video)
+        video->add(img);
+      else
+        write_png(kind == OutKind::png ? a.out : (fs::path(a.out) / names[i]).string(), img);
+    } catch (const std::exception& e) {
+      fail(kOutput, e.what());
+    }
+    ++done;
+    prog.update(double(i + 1) / double(sel.frames.size()),
+                "frame " + std::to_string(k) + " (" + std::to_string(i + 1) + " of " + std::to_string(sel.frames.size()) + ")");
+  }
+  if (video) {
+    try {
+      if (done > 0) video->finish();
+      else video->abort();
+    } catch (const std::exception& e) {
+      fail(kOutput, e.what());
+    }
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (done > 0) {
+    std::printf("render: %zu frame%s (%s) of %s into %s%s; %.1f s, %.0f ms per frame\n", done, done == 1 ? "" : "s",
+                a.frames.empty() ? "all" : a.frames.c_str(), rec.path().c_str(), a.out.c_str(),
+                kind == OutKind::folder ? (", named by " + naming).c_str() : "", wall, 1e3 * wall / double(done));
+    std::fflush(stdout);
+  }
+  if (!lost.empty() || sel.missing > 0) {
+    std::string msg = rec.path() + ": " + std::to_string(lost.size() + sel.missing) + " of the frames asked for (" +
+                      (a.frames.empty() ? std::string("all") : "--frames " + a.frames) + ") could not be rendered";
+    for (const auto& l : lost) msg += "; " + l;
+    if (sel.missing > 0) msg += "; " + std::to_string(sel.missing) + (sel.missing == 1 ? " is" : " are") + " past the damage: " + rec.damage();
+    msg += "; " + std::to_string(done) + " rendered" + (done > 0 ? " into " + a.out : std::string());
+    fail(kBadInput, msg);
+  }
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* c = app.add_subcommand(
+      "render", "Re-render frames of a recording (any layers, camera, size) into PNG frames, one MP4 or one PNG");
+  c->add_option("recording", args->recording, "a recording (recording.ssrec, written by run)")->required();
+  c->add_option("--out,-o", args->out, "a folder (PNG frames named like the run's), FILE.mp4 or FILE.png (one frame)")->required();
+  c->add_option("--frames", args->frames, "N, a:b or a:b:step: frames a, a+step, ... before b (default: all)");
+  c->add_option("--layers", args->layers,
+                "comma-separated: grains,slider,forces,heap,speed,streamlines,slider_forces,overlay (default: the scene's)");
+  c->add_option("--camera", args->camera, "follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm (default: follow the scene's view width)");
+  c->add_option("--size", args->size, "WIDTHxHEIGHT of the whole frame (default: the scene's; teaching: 4/3 as tall)");
+  c->add_option("--gl", args->gl, "OpenGL backend: osmesa (default) or egl");
+  c->add_option("--fps", args->fps, "video frames per second (default: the scene's output.fps)");
+  c->add_option("--crf", args->crf, "video quality, libx264 CRF 0..51 (lower is better; default 20)");
+  c->add_option("--preset", args->preset, "libx264 preset, ultrafast .. veryslow (default medium)");
+  c->add_option("--layout", args->layout, "scene (default) or teaching: the scene above the y-y0, theta, h-h0, S_h traces");
+  c->add_option("--traces", args->traces,
+                "teaching traces from: auto (signals.csv beside the recording if there, else the frames), signals, frames");
+  c->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  c->callback([args] { run_render(*args); });
+}
+
+}  // namespace ss::app

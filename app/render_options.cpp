@@ -1,0 +1,108 @@
+#include "app/render_options.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+#include <vector>
+
+namespace ss::app {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
+  return s.substr(a, b - a);
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (;;) {
+    const size_t k = s.find(sep, start);
+    out.push_back(trim(s.substr(start, k == std::string::npos ? std::string::npos : k - start)));
+    if (k == std::string::npos) break;
+    start = k + 1;
+  }
+  return out;
+}
+
+bool to_double(const std::string& s, double& v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return end && *end == '\0' && std::isfinite(v);
+}
+
+}  // namespace
+
+Backend parse_gl(const std::string& s) {
+  if (s == "osmesa") return Backend::osmesa;
+  if (s == "egl") return Backend::egl;
+  throw std::invalid_argument("--gl " + s + ": unknown GL backend (valid: osmesa, egl)");
+}
+
+std::set<std::string> parse_layers(const std::string& s) {
+  std::set<std::string> out;
+  std::string known;
+  for (const auto& n : layer_names()) known += (known.empty() ? "" : ", ") + n;
+  for (const auto& name : split(s, ',')) {
+    if (name.empty()) throw std::invalid_argument("--layers " + s + ": an empty layer name (valid: " + known + ")");
+    if (!layer_names().count(name))
+      throw std::invalid_argument("--layers " + s + ": unknown layer '" + name + "' (valid: " + known + ")");
+    out.insert(name);
+  }
+  return out;
+}
+
+void parse_size(const std::string& s, int& width, int& height) {
+  const size_t x = s.find_first_of("xX");
+  auto num = [](const std::string& t, int& v) {
+    if (t.empty() || t.size() > 6 || !std::all_of(t.begin(), t.end(), [](unsigned char c) { return std::isdigit(c); }))
+      return false;
+    v = std::atoi(t.c_str());
+    return v >= 1 && v <= 16384;
+  };
+  int w = 0, h = 0;
+  if (x == std::string::npos || !num(s.substr(0, x), w) || !num(s.substr(x + 1), h))
+    throw std::invalid_argument("--size " + s + ": expected WIDTHxHEIGHT in pixels, e.g. 1280x720 (1 to 16384 each)");
+  width = w;
+  height = h;
+}
+
+Camera parse_camera(const std::string& s, int width_px, int height_px) {
+  const std::string usage = " (expected follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40 or fixed:100,160,0,12)";
+  const size_t colon = s.find(':');
+  if (colon == std::string::npos) throw std::invalid_argument("--camera " + s + ":" + usage);
+  const std::string mode = trim(s.substr(0, colon));
+  std::string rest = trim(s.substr(colon + 1));
+  if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
+  else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
+  std::vector<double> v;
+  for (const auto& t : split(rest, ',')) {
+    double d = 0;
+    if (!to_double(t, d)) throw std::invalid_argument("--camera " + s + ": '" + t + "' is not a number" + usage);
+    v.push_back(d * 1e-3);
+  }
+  if (mode == "follow") {
+    if (v.size() < 1 || v.size() > 2) throw std::invalid_argument("--camera " + s + ": follow takes WIDTH or WIDTH,DX" + usage);
+    if (!(v[0] > 0)) throw std::invalid_argument("--camera " + s + ": the width must be > 0 mm");
+    return Camera::follow(v[0], v.size() > 1 ? v[1] : 0.0);
+  }
+  if (mode == "fixed") {
+    if (v.size() != 4) throw std::invalid_argument("--camera " + s + ": fixed takes X0,X1,Y0,Y1" + usage);
+    const double x0 = v[0], x1 = v[1], y0 = v[2], y1 = v[3];
+    if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("--camera " + s + ": needs X1 > X0 and Y1 > Y0");
+    if (width_px <= 0 || height_px <= 0) throw std::invalid_argument("--camera " + s + ": no image size");
+    // the largest scale at which the box fits, the box centred in the view
+    const double scale = std::min(width_px / (x1 - x0), height_px / (y1 - y0));  // px per m
+    const double vw = width_px / scale, vh = height_px / scale;
+    return Camera::fixed(0.5 * (x0 + x1) - 0.5 * vw, 0.5 * (y0 + y1) - 0.5 * vh, vw);
+  }
+  throw std::invalid_argument("--camera " + s + ": unknown camera mode '" + mode + "'" + usage);
+}
+
+}  // namespace ss::app

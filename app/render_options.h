@@ -1,0 +1,29 @@
+// Parsers of the render option strings shared by the commands that draw frames (`render`, and
+// `run --gl`): each throws std::invalid_argument whose message names the option and the value.
+#pragma once
+
+#include <set>
+#include <string>
+
+#include "render/context.h"
+#include "render/renderer.h"
+
+namespace ss::app {
+
+// --gl osmesa|egl
+Backend parse_gl(const std::string& s);
+
+// --layers grains,forces,...: a comma-separated list of render layer names (spaces allowed);
+// an unknown name is an error that lists the valid ones.
+std::set<std::string> parse_layers(const std::string& s);
+
+// --size WxH: positive integers, at most 16384 each.
+void parse_size(const std::string& s, int& width, int& height);
+
+// --camera follow:WIDTH_mm[,DX_mm] | fixed:X0,X1,Y0,Y1_mm (the trailing "_mm" is optional).
+// follow: a view WIDTH mm wide centred on the slider (+ DX mm), its bottom half a grain below the
+// lowest grain. fixed: the box [X0, X1] x [Y0, Y1] mm, centred and scaled to fit an image of
+// width_px x height_px (the image's aspect ratio decides which side of the box gets a margin).
+Camera parse_camera(const std::string& s, int width_px, int height_px);
+
+}  // namespace ss::app
