@@ -233,6 +233,8 @@ void run_bench_render(const BenchRenderArgs& a) {
 
 }  // namespace
 
+void add_bench_features_command(CLI::App* bench);  // app/cmd_bench_features.cpp
+
 void add_bench_command(CLI::App& app) {
   CLI::App* b = app.add_subcommand("bench", "Benchmarks (engine: our DEM against LAMMPS on the same bed)");
   b->require_subcommand(1);
@@ -263,6 +265,7 @@ void add_bench_command(CLI::App& app) {
   c->add_flag("--rebuild", a->opt.rebuild_bed, "settle the beds again, ignoring the cache");
   c->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c->callback([a] { run_bench_engine(*a); });
+  add_bench_features_command(b);
 
   auto r = std::make_shared<BenchRenderArgs>();
   CLI::App* rc = b->add_subcommand(
