@@ -47,6 +47,10 @@ target_link_libraries(sandslider_physics ${SANDSLIDER_physics_SCOPE} box2d::box2
 target_compile_definitions(sandslider_physics ${SANDSLIDER_physics_SCOPE}
   SANDSLIDER_VERSION="${PROJECT_VERSION}"
   SANDSLIDER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The engine's math: sqrt without the errno branch (the pair loop's sqrt and division vectorize),
+# and no FMA contraction, so that a build for a newer ISA computes the same bits
+# (docs/performance.md). The default ISA stays baseline x86-64.
+target_compile_options(sandslider_physics PRIVATE -fno-math-errno -ffp-contract=off)
 
 sandslider_room(render)
 target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_physics PkgConfig::PNG PkgConfig::OSMESA

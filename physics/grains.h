@@ -20,6 +20,8 @@ struct GrainState {
   std::vector<uint8_t> fixed;      // 1 = floor grain, never integrated
   std::vector<uint8_t> active;     // 1 = integrated (inside the active window), set at rebuild
   std::vector<uint32_t> active_list;
+  // active_list as runs of consecutive indices: [active_runs[2k], active_runs[2k+1]) (set with it)
+  std::vector<uint32_t> active_runs;
 
   double time_s = 0.0;
   uint64_t step = 0;

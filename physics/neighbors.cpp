@@ -10,13 +10,17 @@ void NeighborList::configure(double skin_m, double r_max_m) {
   r_max_ = r_max_m;
 }
 
-bool NeighborList::needs_rebuild(const GrainState& g, const ActiveRegion& region) const {
+bool NeighborList::region_needs_rebuild(const GrainState& g, const ActiveRegion& region) const {
   if (builds == 0 || x_ref.size() != g.size()) return true;
   if (region.all() != built_region.all()) return true;
   const double half = 0.5 * skin_;
-  if (!region.all() &&
-      (std::abs(region.xlo - built_region.xlo) > half || std::abs(region.xhi - built_region.xhi) > half))
-    return true;
+  return !region.all() &&
+         (std::abs(region.xlo - built_region.xlo) > half || std::abs(region.xhi - built_region.xhi) > half);
+}
+
+bool NeighborList::needs_rebuild(const GrainState& g, const ActiveRegion& region) const {
+  if (region_needs_rebuild(g, region)) return true;
+  const double half = 0.5 * skin_;
   const double lim = half * half;
   for (uint32_t i : g.active_list) {
     const double dx = g.x[i] - x_ref[i], dy = g.y[i] - y_ref[i];
@@ -27,6 +31,12 @@ bool NeighborList::needs_rebuild(const GrainState& g, const ActiveRegion& region
 
 bool NeighborList::update(GrainState& g, const ActiveRegion& region, bool force) {
   if (!force && !needs_rebuild(g, region)) return false;
+  build(g, region, g.x.data(), g.y.data());
+  return true;
+}
+
+bool NeighborList::update_after_check(GrainState& g, const ActiveRegion& region, bool force, bool moved) {
+  if (!force && !moved && !region_needs_rebuild(g, region)) return false;
   build(g, region, g.x.data(), g.y.data());
   return true;
 }
@@ -46,6 +56,7 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
 
   // 1. Active flags (constant until the next build) and contact candidates.
   g.active_list.clear();
+  g.active_runs.clear();
   candidates.clear();
   for (size_t i = 0; i < n; ++i) {
     const bool in = region.all() || (xs[i] >= region.xlo && xs[i] <= region.xhi);
@@ -54,7 +65,14 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
       g.vx[i] = g.vy[i] = g.w[i] = 0.0;
     }
     g.active[i] = act;
-    if (act) g.active_list.push_back(static_cast<uint32_t>(i));
+    if (act) {
+      g.active_list.push_back(static_cast<uint32_t>(i));
+      if (g.active_runs.empty() || g.active_runs.back() != i) {
+        g.active_runs.push_back(static_cast<uint32_t>(i));
+        g.active_runs.push_back(static_cast<uint32_t>(i));
+      }
+      ++g.active_runs.back();
+    }
     if (region.all() || (xs[i] >= region.xlo - reach && xs[i] <= region.xhi + reach))
       candidates.push_back(static_cast<uint32_t>(i));
   }
@@ -107,26 +125,26 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
   for (size_t i = 0; i < n; ++i) new_start_[i + 1] += new_start_[i];
 
   // 4. Merge histories: same pair -> same history; pairs leaving while touching are kept aside.
-  new_hist_.assign(new_j_.size(), PairHistory{});
+  new_hist_.assign(new_j_.size());
   const bool had_list = start.size() == n + 1;
   for (size_t i = 0; i < n; ++i) {
     uint32_t ok = had_list ? start[i] : 0, oe = had_list ? start[i + 1] : 0;
     uint32_t nk = new_start_[i], ne = new_start_[i + 1];
     while (ok < oe || nk < ne) {
       if (nk >= ne || (ok < oe && j[ok] < new_j_[nk])) {
-        if (hist[ok].touching) aside_[key(static_cast<uint32_t>(i), j[ok])] = hist[ok];
+        if (hist.touching[ok]) aside_[key(static_cast<uint32_t>(i), j[ok])] = hist[ok];
         ++ok;
       } else if (ok >= oe || new_j_[nk] < j[ok]) {
         if (!aside_.empty()) {
           auto it = aside_.find(key(static_cast<uint32_t>(i), new_j_[nk]));
           if (it != aside_.end()) {
-            new_hist_[nk] = it->second;
+            new_hist_.set(nk, it->second);
             aside_.erase(it);
           }
         }
         ++nk;
       } else {
-        new_hist_[nk] = hist[ok];
+        new_hist_.set(nk, hist[ok]);
         ++ok;
         ++nk;
       }
@@ -136,8 +154,12 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
   j.swap(new_j_);
   hist.swap(new_hist_);
   rows.clear();
+  i_of.resize(j.size());
   for (uint32_t i : candidates)
-    if (start[i + 1] > start[i]) rows.push_back(i);
+    if (start[i + 1] > start[i]) {
+      rows.push_back(i);
+      std::fill(i_of.begin() + start[i], i_of.begin() + start[i + 1], i);
+    }
 
   x_ref.assign(xs, xs + n);
   y_ref.assign(ys, ys + n);
@@ -150,7 +172,7 @@ std::vector<NeighborList::SavedPair> NeighborList::touching_pairs() const {
   if (start.size() >= 2) {
     for (size_t i = 0; i + 1 < start.size(); ++i)
       for (uint32_t k = start[i]; k < start[i + 1]; ++k)
-        if (hist[k].touching) out.push_back({static_cast<uint32_t>(i), j[k], hist[k]});
+        if (hist.touching[k]) out.push_back({static_cast<uint32_t>(i), j[k], hist[k]});
   }
   for (const auto& [k, h] : aside_)
     if (h.touching) out.push_back({static_cast<uint32_t>(k >> 32), static_cast<uint32_t>(k & 0xffffffffu), h});
@@ -165,6 +187,7 @@ void NeighborList::set_histories(const std::vector<SavedPair>& pairs) {
   j.clear();
   hist.clear();
   rows.clear();
+  i_of.clear();
   aside_.clear();
   for (const auto& p : pairs) aside_[key(p.i, p.j)] = p.h;
 }

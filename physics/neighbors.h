@@ -20,6 +20,44 @@ struct ActiveRegion {
   bool all() const { return xlo > xhi; }
 };
 
+// The histories of the list's pairs as structure of arrays (entry k of NeighborList::j), so that
+// the pair loop can gather and scatter them in blocks. Reading an entry gives a PairHistory.
+struct PairHistories {
+  std::vector<double> sx, sy, eta_n, eta_t;
+  std::vector<uint8_t> touching;
+
+  size_t size() const { return touching.size(); }
+  PairHistory operator[](size_t k) const {
+    PairHistory h;
+    h.sx = sx[k];
+    h.sy = sy[k];
+    h.eta_n = eta_n[k];
+    h.eta_t = eta_t[k];
+    h.touching = touching[k];
+    return h;
+  }
+  void set(size_t k, const PairHistory& h) {
+    sx[k] = h.sx;
+    sy[k] = h.sy;
+    eta_n[k] = h.eta_n;
+    eta_t[k] = h.eta_t;
+    touching[k] = h.touching;
+  }
+  // n entries, all PairHistory{}
+  void assign(size_t n) {
+    for (auto* v : {&sx, &sy, &eta_n, &eta_t}) v->assign(n, 0.0);
+    touching.assign(n, 0);
+  }
+  void clear() { assign(0); }
+  void swap(PairHistories& o) {
+    sx.swap(o.sx);
+    sy.swap(o.sy);
+    eta_n.swap(o.eta_n);
+    eta_t.swap(o.eta_t);
+    touching.swap(o.touching);
+  }
+};
+
 class NeighborList {
  public:
   // skin: extra distance beyond contact [m]; r_max: largest grain radius present.
@@ -27,6 +65,13 @@ class NeighborList {
 
   // Rebuilds from the current positions if needed (or if force). Returns true if rebuilt.
   bool update(GrainState& g, const ActiveRegion& region, bool force = false);
+  // The same, for a caller that has already checked every active grain's displacement since
+  // the last build against skin/2 (displacement_check_limit2()): `moved` = one went further.
+  bool update_after_check(GrainState& g, const ActiveRegion& region, bool force, bool moved);
+  // (skin/2)^2, or -1 when the reference positions do not match the grains (rebuild needed)
+  double displacement_check_limit2(const GrainState& g) const {
+    return x_ref.size() == g.size() && builds > 0 ? 0.25 * skin_ * skin_ : -1.0;
+  }
   // Rebuilds from the positions at the last build (x_ref): used after loading a saved state, so
   // that the continued run uses exactly the list the uninterrupted one had.
   void rebuild_from_reference(GrainState& g, const ActiveRegion& region);
@@ -34,8 +79,9 @@ class NeighborList {
   // rows: start[i]..start[i+1] in j/hist, for every grain index i
   std::vector<uint32_t> start;
   std::vector<uint32_t> j;
-  std::vector<PairHistory> hist;
+  PairHistories hist;
   std::vector<uint32_t> rows;      // grains with a non-empty row, ascending
+  std::vector<uint32_t> i_of;      // the row (grain i) of each entry k: the pair is (i_of[k], j[k])
 
   // Every pair history with touching = 1 (list and aside), for saving.
   struct SavedPair {
@@ -58,6 +104,7 @@ class NeighborList {
  private:
   void build(GrainState& g, const ActiveRegion& region, const double* xs, const double* ys);
   bool needs_rebuild(const GrainState& g, const ActiveRegion& region) const;
+  bool region_needs_rebuild(const GrainState& g, const ActiveRegion& region) const;
   static uint64_t key(uint32_t i, uint32_t j) { return (uint64_t(i) << 32) | j; }
 
   double skin_ = 0.0;
@@ -66,7 +113,7 @@ class NeighborList {
   // scratch
   std::vector<int32_t> cell_head_, cell_next_;
   std::vector<uint32_t> new_start_, new_j_;
-  std::vector<PairHistory> new_hist_;
+  PairHistories new_hist_;
 };
 
 }  // namespace ss

@@ -1,9 +1,23 @@
 // The grain-grain pair loop, a template over a contact law (see contact_law.h). Instantiated in
 // each law's own .cpp through LawAdapter, so that adding a law touches nothing else.
+//
+// The loop runs in blocks of list entries, in three passes:
+//   1. gather: for PairBlock::kSize list entries at a time, in list order, the touching test;
+//      pairs that start or stop touching get the law's begin()/end() here (rare); the touching
+//      pairs are packed into the block (structure of arrays: geometry, velocities, history);
+//   2. the law's forces over the whole block: a law may provide
+//        void force_block(PairBlock& b, double dt) const;
+//      (branch-free arithmetic over the lanes, which the compiler vectorizes); a law without it
+//      gets its scalar force() called lane by lane (force_block_of below);
+//   3. scatter, in list order: forces and torques added to the grains, histories written back.
+// The additions to each grain's force happen in the same order as in a plain loop over the
+// list, so the result does not depend on the block size, nor on which of the two paths of
+// pass 2 a law takes.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "physics/contact_law.h"
 #include "physics/grains.h"
@@ -23,49 +37,176 @@ inline double effective_mass(const GrainState& g, uint32_t i, uint32_t j) {
   return g.m[i] * g.m[j] / (g.m[i] + g.m[j]);
 }
 
+// A block of touching pairs, lane l = pair (i[l], j[l]) of list entry k[l]. Inputs as in
+// PairInput (meff is not given: begin() has already run); the history in sx, sy, eta_n, eta_t;
+// the law writes the force on i (fx, fy; j gets the opposite), tor (tau_i = -radi tor,
+// tau_j = -radj tor), the overlap, the new spring sx_out, sy_out, and may change eta_n, eta_t.
+struct PairBlock {
+  static constexpr int kSize = 64;
+  alignas(64) double dx[kSize], dy[kSize], rsq[kSize], radi[kSize], radj[kSize];
+  alignas(64) double vrx[kSize], vry[kSize], wi[kSize], wj[kSize];
+  alignas(64) double sx[kSize], sy[kSize], eta_n[kSize], eta_t[kSize];
+  alignas(64) double fx[kSize], fy[kSize], tor[kSize], overlap[kSize];
+  alignas(64) double sx_out[kSize], sy_out[kSize];
+  alignas(64) double flag[kSize];  // scratch for the law
+  uint32_t i[kSize], j[kSize], k[kSize];
+  int n = 0;
+
+  PairInput input(int l) const {
+    return PairInput{dx[l], dy[l], rsq[l], radi[l], radj[l], vrx[l], vry[l], wi[l], wj[l], 0.0};
+  }
+  PairHistory history(int l) const {
+    PairHistory h;
+    h.sx = sx[l];
+    h.sy = sy[l];
+    h.eta_n = eta_n[l];
+    h.eta_t = eta_t[l];
+    h.touching = 1;
+    return h;
+  }
+  // lane l from the scalar law's result
+  void store(int l, const PairForce& f, const PairHistory& h) {
+    fx[l] = f.fx;
+    fy[l] = f.fy;
+    tor[l] = f.tor;
+    overlap[l] = f.overlap;
+    sx_out[l] = h.sx;
+    sy_out[l] = h.sy;
+    eta_n[l] = h.eta_n;
+    eta_t[l] = h.eta_t;
+  }
+};
+
 template <class Law>
-void pair_loop(const Law& law, GrainState& g, NeighborList& nl, double dt, ForceStats& st) {
+concept HasForceBlock = requires(const Law& law, PairBlock& b, double dt) { law.force_block(b, dt); };
+
+// Pass 2 for any law: its own block version, or its scalar force() lane by lane.
+template <class Law>
+inline void force_block_of(const Law& law, PairBlock& b, double dt) {
+  if constexpr (HasForceBlock<Law>) {
+    law.force_block(b, dt);
+  } else {
+    for (int l = 0; l < b.n; ++l) {
+      PairHistory h = b.history(l);
+      const PairForce f = law.force(b.input(l), h, dt);
+      b.store(l, f, h);
+    }
+  }
+}
+
+// Pass 3: forces, torques and histories of the block's pairs, in list order.
+inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, ForceStats& st) {
+  double* fx = g.fx.data();
+  double* fy = g.fy.data();
+  double* tq = g.tq.data();
+  const uint8_t* active = g.active.data();
+  for (int l = 0; l < b.n; ++l) {
+    const uint32_t i = b.i[l], j = b.j[l], k = b.k[l];
+    if (active[i]) {
+      fx[i] += b.fx[l];
+      fy[i] += b.fy[l];
+      tq[i] -= b.radi[l] * b.tor[l];
+    }
+    if (active[j]) {
+      fx[j] -= b.fx[l];
+      fy[j] -= b.fy[l];
+      tq[j] -= b.radj[l] * b.tor[l];
+    }
+    H.sx[k] = b.sx_out[l];
+    H.sy[k] = b.sy_out[l];
+    H.eta_n[k] = b.eta_n[l];
+    H.eta_t[k] = b.eta_t[l];
+    if (b.overlap[l] > st.max_overlap_m) {
+      st.max_overlap_m = b.overlap[l];
+      st.max_i = i;
+      st.max_j = j;
+    }
+  }
+  st.contacts += static_cast<uint64_t>(b.n);
+}
+
+// Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry (in a
+// loop whose stores do not depend on the loads, so that the loads of the j grains overlap), then
+// the touching entries packed into the block's lanes, with begin()/end() for the pairs that
+// start or stop touching, then their inputs gathered lane by lane.
+template <class Law>
+inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t kb, int m, PairBlock& b) {
   const double* x = g.x.data();
   const double* y = g.y.data();
   const double* r = g.r.data();
-  for (uint32_t i : nl.rows) {
-    const bool ai = g.active[i];
-    const uint32_t kend = nl.start[i + 1];
-    for (uint32_t k = nl.start[i]; k < kend; ++k) {
-      const uint32_t j = nl.j[k];
-      const bool aj = g.active[j];
-      PairHistory& h = nl.hist[k];
-      const double dx = x[i] - x[j], dy = y[i] - y[j];
-      const double rsq = dx * dx + dy * dy;
-      const double radsum = r[i] + r[j];
-      if (rsq >= radsum * radsum) {
-        if (h.touching) law.end(h);
-        continue;
-      }
-      PairInput in{dx, dy, rsq, r[i], r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], 0.0};
-      if (!h.touching) {
-        in.meff = effective_mass(g, i, j);
-        law.begin(in, h);
-      }
-      const PairForce f = law.force(in, h, dt);
-      if (ai) {
-        g.fx[i] += f.fx;
-        g.fy[i] += f.fy;
-        g.tq[i] -= r[i] * f.tor;
-      }
-      if (aj) {
-        g.fx[j] -= f.fx;
-        g.fy[j] -= f.fy;
-        g.tq[j] -= r[j] * f.tor;
-      }
-      ++st.contacts;
-      if (f.overlap > st.max_overlap_m) {
-        st.max_overlap_m = f.overlap;
-        st.max_i = i;
-        st.max_j = j;
-      }
-    }
+  const double* vx = g.vx.data();
+  const double* vy = g.vy.data();
+  const double* w = g.w.data();
+  const uint32_t* I = nl.i_of.data() + kb;
+  const uint32_t* J = nl.j.data() + kb;
+  PairHistories& H = nl.hist;
+  uint8_t* touching = H.touching.data() + kb;
+  uint8_t touch[PairBlock::kSize];
+  for (int e = 0; e < m; ++e) {
+    const uint32_t i = I[e], j = J[e];
+    const double dx = x[i] - x[j], dy = y[i] - y[j];
+    const double rsq = dx * dx + dy * dy;
+    const double radsum = r[i] + r[j];
+    touch[e] = !(rsq >= radsum * radsum);  // as LawAdapter::pair (NaN counts as touching)
   }
+  int n = 0;
+  for (int e = 0; e < m; ++e) {
+    if (touch[e] != touching[e]) [[unlikely]] {
+      const uint32_t i = I[e], j = J[e];
+      PairHistory h = H[kb + e];
+      if (touch[e]) {
+        const double dx = x[i] - x[j], dy = y[i] - y[j];
+        PairInput in{dx, dy, dx * dx + dy * dy, r[i], r[j], vx[i] - vx[j], vy[i] - vy[j], w[i], w[j],
+                     effective_mass(g, i, j)};
+        law.begin(in, h);
+      } else {
+        law.end(h);
+      }
+      H.set(kb + e, h);
+    }
+    b.k[n] = static_cast<uint32_t>(kb + e);
+    n += touch[e];
+  }
+  b.n = n;
+  for (int l = 0; l < n; ++l) {
+    const uint32_t k = b.k[l], i = nl.i_of[k], j = nl.j[k];
+    b.i[l] = i;
+    b.j[l] = j;
+    const double dx = x[i] - x[j], dy = y[i] - y[j];
+    b.dx[l] = dx;
+    b.dy[l] = dy;
+    b.rsq[l] = dx * dx + dy * dy;
+    b.radi[l] = r[i];
+    b.radj[l] = r[j];
+    b.vrx[l] = vx[i] - vx[j];
+    b.vry[l] = vy[i] - vy[j];
+    b.wi[l] = w[i];
+    b.wj[l] = w[j];
+    b.sx[l] = H.sx[k];
+    b.sy[l] = H.sy[k];
+    b.eta_n[l] = H.eta_n[k];
+    b.eta_t[l] = H.eta_t[k];
+  }
+}
+
+// Passes 1-3 over the list entries [k0, k1).
+template <class Law>
+void pair_loop_entries(const Law& law, GrainState& g, NeighborList& nl, double dt, ForceStats& st, size_t k0,
+                       size_t k1, PairBlock& b) {
+  for (size_t kb = k0; kb < k1; kb += PairBlock::kSize) {
+    const int m = static_cast<int>(std::min<size_t>(PairBlock::kSize, k1 - kb));
+    gather_block(law, g, nl, kb, m, b);
+    if (b.n == 0) continue;
+    force_block_of(law, b, dt);
+    scatter_block(b, g, nl.hist, st);
+  }
+  b.n = 0;
+}
+
+template <class Law>
+void pair_loop(const Law& law, GrainState& g, NeighborList& nl, double dt, ForceStats& st) {
+  PairBlock b;
+  pair_loop_entries(law, g, nl, dt, st, 0, nl.j.size(), b);
 }
 
 template <class Law>

@@ -1,10 +1,83 @@
 #include "physics/world.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 
 namespace ss {
+
+namespace {
+
+// Half kick + drift of the active grains, over runs of consecutive indices, with the two checks
+// that need the new positions: too_fast = a speed above sqrt(jump2) or NaN (the blow-up guard),
+// and if Check, moved = a grain further than sqrt(lim2) from its reference position (the
+// neighbour list's skin/2 test).
+//
+// The checks are integer ORs so that the loop vectorizes: for a square q >= 0 (or NaN) and a
+// limit Q > 0, "q > Q or q is NaN" is the top bit of bits(q) | (bits(Q) - bits(q)), since
+// non-negative doubles order like their bit patterns and a NaN's pattern is above +inf's (or
+// has the top bit set itself).
+template <bool Check>
+void drift_runs(GrainState& g, const std::vector<uint32_t>& runs, double h, double dt, double jump2,
+                const double* __restrict xr, const double* __restrict yr, double lim2, int& too_fast_out,
+                int& moved_out) {
+  double* __restrict x = g.x.data();
+  double* __restrict y = g.y.data();
+  double* __restrict vx = g.vx.data();
+  double* __restrict vy = g.vy.data();
+  double* __restrict w = g.w.data();
+  const double* __restrict fx = g.fx.data();
+  const double* __restrict fy = g.fy.data();
+  const double* __restrict tq = g.tq.data();
+  const double* __restrict inv_m = g.inv_m.data();
+  const double* __restrict inv_I = g.inv_I.data();
+  const uint64_t J = std::bit_cast<uint64_t>(jump2), L = std::bit_cast<uint64_t>(lim2);
+  uint64_t fast = 0, moved = 0;
+  for (size_t k = 0; k + 1 < runs.size(); k += 2) {
+    const uint32_t e = runs[k + 1];
+#pragma GCC ivdep
+    for (uint32_t i = runs[k]; i < e; ++i) {
+      vx[i] += h * fx[i] * inv_m[i];
+      vy[i] += h * fy[i] * inv_m[i];
+      w[i] += h * tq[i] * inv_I[i];
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      const uint64_t v2 = std::bit_cast<uint64_t>(vx[i] * vx[i] + vy[i] * vy[i]);
+      fast |= v2 | (J - v2);
+      if constexpr (Check) {
+        const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+        const uint64_t d2 = std::bit_cast<uint64_t>(ddx * ddx + ddy * ddy);
+        moved |= d2 | (L - d2);
+      }
+    }
+  }
+  too_fast_out = static_cast<int>(fast >> 63);
+  moved_out = static_cast<int>(moved >> 63);
+}
+
+// Second half kick.
+void kick_runs(GrainState& g, const std::vector<uint32_t>& runs, double h) {
+  double* __restrict vx = g.vx.data();
+  double* __restrict vy = g.vy.data();
+  double* __restrict w = g.w.data();
+  const double* __restrict fx = g.fx.data();
+  const double* __restrict fy = g.fy.data();
+  const double* __restrict tq = g.tq.data();
+  const double* __restrict inv_m = g.inv_m.data();
+  const double* __restrict inv_I = g.inv_I.data();
+  for (size_t k = 0; k + 1 < runs.size(); k += 2) {
+    const uint32_t e = runs[k + 1];
+#pragma GCC ivdep
+    for (uint32_t i = runs[k]; i < e; ++i) {
+      vx[i] += h * fx[i] * inv_m[i];
+      vy[i] += h * fy[i] * inv_m[i];
+      w[i] += h * tq[i] * inv_I[i];
+    }
+  }
+}
+
+}  // namespace
 
 World::World(const Scene& scene) : scene_(scene) {
   const auto& gp = scene_.grains;
@@ -44,10 +117,20 @@ void World::find_wall_candidates() {
 
 void World::compute_forces(double law_dt) {
   GrainState& g = grains;
-  for (uint32_t i : g.active_list) {
-    g.fx[i] = 0.0;
-    g.fy[i] = -gravity_ * g.m[i];
-    g.tq[i] = 0.0;
+  double* __restrict fx = g.fx.data();
+  double* __restrict fy = g.fy.data();
+  double* __restrict tq = g.tq.data();
+  const double* __restrict m = g.m.data();
+  const double grav = gravity_;
+  const auto& runs = g.active_runs;
+  for (size_t k = 0; k + 1 < runs.size(); k += 2) {
+    const uint32_t e = runs[k + 1];
+#pragma GCC ivdep
+    for (uint32_t i = runs[k]; i < e; ++i) {
+      fx[i] = 0.0;
+      fy[i] = -grav * m[i];
+      tq[i] = 0.0;
+    }
   }
   last_stats = ForceStats{};
   grain_law_->pair_forces(g, neighbors, law_dt, last_stats);
@@ -81,26 +164,38 @@ void World::wall_forces(double law_dt) {
 
 void World::step() {
   GrainState& g = grains;
-  const double h = 0.5 * dt_;
-  // 1. half kick + drift
-  double v2max = 0.0;
-  uint32_t fastest = 0;
-  for (uint32_t i : g.active_list) {
-    g.vx[i] += h * g.fx[i] * g.inv_m[i];
-    g.vy[i] += h * g.fy[i] * g.inv_m[i];
-    g.w[i] += h * g.tq[i] * g.inv_I[i];
-    g.x[i] += dt_ * g.vx[i];
-    g.y[i] += dt_ * g.vy[i];
-    const double v2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i];
-    if (!(v2 <= v2max)) {  // also catches NaN
-      v2max = v2;
-      fastest = i;
-    }
-  }
-  // A grain that jumps a fraction of a diameter in one step has blown up: stop before the
-  // neighbour list is rebuilt around positions that mean nothing (a NaN, or kilometres away).
+  const double h = 0.5 * dt_, dt = dt_;
+  const auto& runs = g.active_runs;
+  // 1. half kick + drift, over runs of consecutive active grains (vectorizable), with the two
+  //    checks that need the new positions: the blow-up guard (a grain that jumps a fraction of a
+  //    diameter in one step; also NaN) and the neighbour list's skin/2 displacement test.
   const double jump = 0.25 * scene_.grains.diameter_m / dt_;
-  if (!(v2max <= jump * jump)) {
+  const double jump2 = jump * jump;
+  const double lim2 = neighbors.displacement_check_limit2(g);
+  int too_fast = 0, moved = 0;
+  if (lim2 >= 0.0) {
+    drift_runs<true>(g, runs, h, dt, jump2, neighbors.x_ref.data(), neighbors.y_ref.data(), lim2, too_fast, moved);
+  } else {  // no usable reference positions: the list is rebuilt anyway
+    drift_runs<false>(g, runs, h, dt, jump2, nullptr, nullptr, lim2, too_fast, moved);
+    moved = 1;
+  }
+  // Stop before the neighbour list is rebuilt around positions that mean nothing (a NaN, or
+  // kilometres away): name the first non-finite grain, else the fastest.
+  if (too_fast) {
+    double v2max = 0.0;
+    uint32_t fastest = 0;
+    for (uint32_t i : g.active_list) {
+      const double v2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i];
+      if (std::isnan(v2)) {
+        v2max = v2;
+        fastest = i;
+        break;
+      }
+      if (v2 > v2max) {
+        v2max = v2;
+        fastest = i;
+      }
+    }
     // the positions are already those of this step: count it, so that the state names it
     g.time_s += dt_;
     ++g.step;
@@ -116,18 +211,14 @@ void World::step() {
   // 2. neighbours
   bool tool_rebuild = false;
   for (auto& t : tools) tool_rebuild = tool_rebuild || t->needs_rebuild(*this);
-  if (neighbors.update(g, region, tool_rebuild)) {
+  if (neighbors.update_after_check(g, region, tool_rebuild, moved)) {
     for (auto& t : tools) t->on_rebuild(*this);
     find_wall_candidates();
   }
   // 3. forces
   compute_forces(dt_);
   // 4. half kick
-  for (uint32_t i : g.active_list) {
-    g.vx[i] += h * g.fx[i] * g.inv_m[i];
-    g.vy[i] += h * g.fy[i] * g.inv_m[i];
-    g.w[i] += h * g.tq[i] * g.inv_I[i];
-  }
+  kick_runs(g, runs, h);
   for (auto& t : tools) t->second_half(*this, dt_);
   g.time_s += dt_;
   ++g.step;

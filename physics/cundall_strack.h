@@ -1,0 +1,159 @@
+// Cundall-Strack (linear spring-dashpot normal force, tangential spring with history capped by
+// Coulomb friction). The arithmetic follows LAMMPS gran/hooke/history term by term, so that our
+// trajectories can be compared with LAMMPS's to round-off (bench/): the normal force is not
+// clamped at zero (a slightly attractive end of contact, as in LAMMPS; the analytic restitution
+// formula holds exactly), the tangential displacement is a 2-vector projected onto the current
+// tangent line each step, and when sliding it is rescaled so that |F_t| = mu |F_n|.
+//
+// Two paths, the same bits: force() for one pair (walls, tools, and the exact cone test), and
+// force_block() for the pair loop (pair_loop.h), which runs the shared arithmetic (core()) over a
+// block of pairs without branches, so that the compiler vectorizes it, and hands the few pairs
+// near or on the Coulomb cone to force().
+#pragma once
+
+#include <cmath>
+
+#include "physics/pair_loop.h"
+
+namespace ss {
+
+// False only when |F_t| = sqrt(fsq) is certainly not above fnmax: fsq <= (1 - 1e-7) fnmax^2 with
+// both squares far from underflow and overflow (the margin dwarfs the few ulps of rounding in
+// fsq, fnmax^2 and the sqrt). NaN gives true, so it takes the exact path.
+inline bool near_cone(double fsq, double fnmax) {
+  const double fn2 = fnmax * fnmax;
+  return !(fsq <= 0.9999999 * fn2) | (fn2 < 1e-290) | (fsq > 1e290);
+}
+
+struct CundallStrack {
+  ContactParams p;
+  double kn, kt, mu;
+
+  void begin(const PairInput& in, PairHistory& h) const {
+    h.sx = h.sy = 0.0;
+    h.eta_n = normal_damping(p, in.meff);
+    h.eta_t = p.tangential_damping_ratio * h.eta_n;
+    h.touching = 1;
+  }
+  void end(PairHistory& h) const { h = PairHistory{}; }
+
+  // Everything up to the Coulomb test, for one pair (inlined in both paths).
+  struct Core {
+    double r, rinv, ccel, vtr1, vtr2, sx, sy, fs1, fs2, fsq, fnmax;
+  };
+  template <bool Update>
+  static inline Core core(double dx, double dy, double rsq, double radi, double radj, double vrx, double vry,
+                          double wi, double wj, double sx, double sy, double eta_n, double eta_t, double kn,
+                          double kt, double mu, double dt) {
+    Core c;
+    c.r = std::sqrt(rsq);
+    c.rinv = 1.0 / c.r;
+    const double rsqinv = 1.0 / rsq;
+    // normal relative velocity (vnnr = vr . del)
+    const double vnnr = vrx * dx + vry * dy;
+    const double vn1 = dx * vnnr * rsqinv, vn2 = dy * vnnr * rsqinv;
+    const double vt1 = vrx - vn1, vt2 = vry - vn2;
+    const double wr3 = (radi * wi + radj * wj) * c.rinv;
+    // normal force: spring on the overlap + dashpot
+    const double damp = eta_n * vnnr * rsqinv;
+    c.ccel = kn * (radi + radj - c.r) * c.rinv - damp;
+    // relative tangential velocity at the contact
+    c.vtr1 = vt1 + dy * wr3;
+    c.vtr2 = vt2 - dx * wr3;
+    // tangential spring: accumulate, then keep it in the tangent line. At dt = 0 (the set-up
+    // force evaluation) the history is left as it is, as LAMMPS does (shearupdate = 0).
+    if (Update) {
+      sx += c.vtr1 * dt;
+      sy += c.vtr2 * dt;
+    }
+    const double rsht = (sx * dx + sy * dy) * rsqinv;
+    if (Update) {
+      sx -= rsht * dx;
+      sy -= rsht * dy;
+    }
+    c.sx = sx;
+    c.sy = sy;
+    c.fs1 = -(kt * sx + eta_t * c.vtr1);
+    c.fs2 = -(kt * sy + eta_t * c.vtr2);
+    c.fsq = c.fs1 * c.fs1 + c.fs2 * c.fs2;
+    c.fnmax = mu * std::fabs(c.ccel * c.r);
+    return c;
+  }
+
+  PairForce force(const PairInput& in, PairHistory& h, double dt) const {
+    // |s|^2 before the update: LAMMPS's shrmag is only compared with zero, and sqrt(a) == 0
+    // exactly when a == 0
+    const bool update = dt != 0.0;
+    Core c = update ? core<true>(in.dx, in.dy, in.rsq, in.radi, in.radj, in.vrx, in.vry, in.wi, in.wj, h.sx, h.sy,
+                                 h.eta_n, h.eta_t, kn, kt, mu, dt)
+                    : core<false>(in.dx, in.dy, in.rsq, in.radi, in.radj, in.vrx, in.vry, in.wi, in.wj, h.sx, h.sy,
+                                  h.eta_n, h.eta_t, kn, kt, mu, dt);
+    // LAMMPS's shrmag is |s| after the increment, before the projection
+    const double shx = update ? h.sx + c.vtr1 * dt : h.sx, shy = update ? h.sy + c.vtr2 * dt : h.sy;
+    const double shrmag2 = shx * shx + shy * shy;
+    h.sx = c.sx;
+    h.sy = c.sy;
+    double fs1 = c.fs1, fs2 = c.fs2;
+    // Coulomb cap: rescale the spring so that the force sits on the cone. LAMMPS's test is
+    // sqrt(fs1^2 + fs2^2) > fnmax; the sqrt is taken only for pairs near the cone.
+    if (near_cone(c.fsq, c.fnmax) && std::sqrt(c.fsq) > c.fnmax) {
+      const double fs = std::sqrt(c.fsq), fnmax = c.fnmax;
+      if (shrmag2 != 0.0 && kt > 0.0) {
+        const double ratio = fnmax / fs;
+        h.sx = ratio * (h.sx + h.eta_t * c.vtr1 / kt) - h.eta_t * c.vtr1 / kt;
+        h.sy = ratio * (h.sy + h.eta_t * c.vtr2 / kt) - h.eta_t * c.vtr2 / kt;
+        fs1 *= ratio;
+        fs2 *= ratio;
+      } else if (kt == 0.0 && fs > 0.0) {
+        // no spring at all: a pure dashpot capped by friction
+        const double ratio = fnmax / fs;
+        fs1 *= ratio;
+        fs2 *= ratio;
+      } else {
+        // no stretch yet: no tangential force, as LAMMPS gran/hooke/history
+        fs1 = fs2 = 0.0;
+      }
+    }
+    PairForce f;
+    f.fx = in.dx * c.ccel + fs1;
+    f.fy = in.dy * c.ccel + fs2;
+    f.tor = c.rinv * (in.dx * fs2 - in.dy * fs1);
+    f.fn = c.ccel * c.r;
+    f.ft = (-in.dy * fs1 + in.dx * fs2) * c.rinv;
+    f.overlap = in.radi + in.radj - c.r;
+    return f;
+  }
+
+  // The pair loop's pass 2: the shared arithmetic over all lanes (vectorized), then force() for
+  // the lanes near the cone.
+  template <bool Update>
+  void force_lanes(PairBlock& b, double dt) const {
+    const int n = b.n;
+    const double kn_ = kn, kt_ = kt, mu_ = mu;
+    for (int l = 0; l < n; ++l) {
+      const Core c = core<Update>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l], b.vry[l], b.wi[l],
+                                  b.wj[l], b.sx[l], b.sy[l], b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt);
+      b.fx[l] = b.dx[l] * c.ccel + c.fs1;
+      b.fy[l] = b.dy[l] * c.ccel + c.fs2;
+      b.tor[l] = c.rinv * (b.dx[l] * c.fs2 - b.dy[l] * c.fs1);
+      b.overlap[l] = b.radi[l] + b.radj[l] - c.r;
+      b.sx_out[l] = c.sx;
+      b.sy_out[l] = c.sy;
+      b.flag[l] = near_cone(c.fsq, c.fnmax) ? 1.0 : 0.0;
+    }
+  }
+  void force_block(PairBlock& b, double dt) const {
+    if (dt != 0.0)
+      force_lanes<true>(b, dt);
+    else
+      force_lanes<false>(b, dt);
+    for (int l = 0; l < b.n; ++l)
+      if (b.flag[l] != 0.0) [[unlikely]] {
+        PairHistory h = b.history(l);
+        const PairForce f = force(b.input(l), h, dt);
+        b.store(l, f, h);
+      }
+  }
+};
+
+}  // namespace ss

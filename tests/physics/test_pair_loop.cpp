@@ -1,0 +1,179 @@
+// The blocked pair loop (physics/pair_loop.h) and its two paths: a law with a vectorized
+// force_block() (Cundall-Strack) and a law with only a scalar force() (the generic path, taken by
+// any law added later). Both must give the very same bits as the scalar law, pair by pair and
+// over a whole run.
+#include <cstring>
+#include <random>
+
+#include "dem_fixtures.h"
+#include "physics/cundall_strack.h"
+
+namespace {
+
+using namespace ss_test;
+
+// The Cundall-Strack law without force_block(): the pair loop calls force() lane by lane. It is a
+// second law added from outside the engine, as any new law would be (registered by name here,
+// nothing in the stepper changed).
+struct ScalarCundallStrack {
+  ss::CundallStrack cs;
+  void begin(const ss::PairInput& in, ss::PairHistory& h) const { cs.begin(in, h); }
+  void end(ss::PairHistory& h) const { cs.end(h); }
+  ss::PairForce force(const ss::PairInput& in, ss::PairHistory& h, double dt) const { return cs.force(in, h, dt); }
+};
+static_assert(ss::HasForceBlock<ss::CundallStrack>);
+static_assert(!ss::HasForceBlock<ScalarCundallStrack>);
+
+std::unique_ptr<ss::ContactLaw> make_scalar_cundall_strack(const ss::ContactParams& p, double friction) {
+  ScalarCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, p.kt_over_kn * p.kn_N_per_m, friction}};
+  return std::make_unique<ss::LawAdapter<ScalarCundallStrack>>(law, "test_cundall_strack_scalar");
+}
+SANDSLIDER_REGISTER_LAW("test_cundall_strack_scalar", make_scalar_cundall_strack);
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+ss::CundallStrack make_law(double kt_over_kn) {
+  ss::ContactParams p;
+  p.kt_over_kn = kt_over_kn;
+  return ss::CundallStrack{p, p.kn_N_per_m, kt_over_kn * p.kn_N_per_m, 0.8};
+}
+
+// Random touching pairs of grains of the default size: random velocities and springs (on both
+// sides of the Coulomb cone), and a third of the pairs slow with a spring tuned onto the cone to
+// within 0 .. 1e-6 relative (both sides), where the vectorized test hands over to the exact one.
+// Some pairs have no dashpot, some an unstretched spring.
+struct Lane {
+  ss::PairInput in;
+  ss::PairHistory h;
+};
+std::vector<Lane> random_lanes(const ss::CundallStrack& law, int n, double dt, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Lane> out;
+  const double R = 0.25e-3;
+  while (static_cast<int>(out.size()) < n) {
+    Lane l{};
+    const int kind = static_cast<int>(u(rng) * 3.0);  // 0: unstretched, 1: random spring, 2: on the cone
+    const double ri = R * (0.8 + 0.4 * u(rng)), rj = R * (0.8 + 0.4 * u(rng));
+    const double dist = (ri + rj) * (1.0 - 1e-3 * u(rng)), a = 2.0 * kPi * u(rng);
+    const double v = kind == 2 ? 1e-9 : 0.05, w = kind == 2 ? 1e-6 : 200.0;
+    l.in = {dist * std::cos(a), dist * std::sin(a), 0.0, ri, rj, v * (u(rng) - 0.5), v * (u(rng) - 0.5),
+            w * (u(rng) - 0.5), w * (u(rng) - 0.5), 1e-7};
+    l.in.rsq = l.in.dx * l.in.dx + l.in.dy * l.in.dy;
+    law.begin(l.in, l.h);
+    if (u(rng) < 0.1) l.h.eta_n = l.h.eta_t = 0.0;
+    if (kind > 0) {
+      // a spring along the tangent
+      const double tx = -l.in.dy / dist, ty = l.in.dx / dist, s0 = 1e-6 * (0.1 + 2.0 * u(rng));
+      l.h.sx = tx * s0;
+      l.h.sy = ty * s0;
+    }
+    if (kind == 2 && law.kt > 0.0) {
+      const double eps = u(rng) < 0.2 ? 0.0 : (u(rng) - 0.5) * std::pow(10.0, -6.0 * (1.0 + u(rng)));
+      for (int it = 0; it < 3; ++it) {
+        const auto c = ss::CundallStrack::core<true>(l.in.dx, l.in.dy, l.in.rsq, l.in.radi, l.in.radj, l.in.vrx,
+                                                     l.in.vry, l.in.wi, l.in.wj, l.h.sx, l.h.sy, l.h.eta_n,
+                                                     l.h.eta_t, law.kn, law.kt, law.mu, dt);
+        const double scale = c.fnmax / std::sqrt(c.fsq) * (1.0 + eps);
+        l.h.sx *= scale;
+        l.h.sy *= scale;
+      }
+    }
+    out.push_back(l);
+  }
+  return out;
+}
+
+// force_block() against force() lane by lane, in blocks of every fill (1 .. kSize lanes).
+struct Counts {
+  int flagged = 0;        // lanes handed to the exact path (near the cone)
+  int capped = 0;         // lanes on the cone after the force (|F_t| = mu |F_n|)
+  int flagged_inside = 0; // near the cone, yet inside it
+};
+void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_t seed, Counts& n_) {
+  const int n = 3 * ss::PairBlock::kSize;
+  const std::vector<Lane> lanes = random_lanes(law, n, dt, seed);
+  int used = 0, fill = 1;
+  while (used < n) {
+    ss::PairBlock b;
+    b.n = std::min(fill, n - used);
+    for (int l = 0; l < b.n; ++l) {
+      const Lane& x = lanes[static_cast<size_t>(used + l)];
+      b.dx[l] = x.in.dx;
+      b.dy[l] = x.in.dy;
+      b.rsq[l] = x.in.rsq;
+      b.radi[l] = x.in.radi;
+      b.radj[l] = x.in.radj;
+      b.vrx[l] = x.in.vrx;
+      b.vry[l] = x.in.vry;
+      b.wi[l] = x.in.wi;
+      b.wj[l] = x.in.wj;
+      b.sx[l] = x.h.sx;
+      b.sy[l] = x.h.sy;
+      b.eta_n[l] = x.h.eta_n;
+      b.eta_t[l] = x.h.eta_t;
+    }
+    law.force_block(b, dt);
+    for (int l = 0; l < b.n; ++l) {
+      const Lane& x = lanes[static_cast<size_t>(used + l)];
+      ss::PairHistory h = x.h;
+      const ss::PairForce f = law.force(x.in, h, dt);
+      const bool capped = std::fabs(f.ft) >= 0.8 * std::fabs(f.fn) * (1.0 - 1e-12);
+      n_.capped += capped;
+      n_.flagged += b.flag[l] != 0.0;
+      n_.flagged_inside += b.flag[l] != 0.0 && !capped;
+      ASSERT_TRUE(same_bits(b.fx[l], f.fx) && same_bits(b.fy[l], f.fy) && same_bits(b.tor[l], f.tor) &&
+                  same_bits(b.overlap[l], f.overlap) && same_bits(b.sx_out[l], h.sx) && same_bits(b.sy_out[l], h.sy))
+          << "lane " << l << " of a block of " << b.n << ", pair " << used + l << ", dt = " << dt << ": fx "
+          << b.fx[l] << " vs " << f.fx << ", sx " << b.sx_out[l] << " vs " << h.sx;
+    }
+    used += b.n;
+    fill = fill % ss::PairBlock::kSize + 7;
+  }
+}
+
+TEST(PairLoop, BlockForcesAreBitwiseThoseOfTheScalarLaw) {
+  Counts n;
+  for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
+    for (double dt : {5e-7, 0.0})
+      for (uint64_t seed : {1u, 2u, 3u}) {
+        expect_block_equals_scalar(make_law(kt_over_kn), dt, seed, n);
+        if (HasFatalFailure()) return;
+      }
+  // the exact path (pairs near or on the cone) was taken, not only the vectorized one
+  EXPECT_GT(n.flagged, 100);
+  EXPECT_GT(n.capped, 100);
+  EXPECT_GT(n.flagged_inside, 10);
+}
+
+// Two worlds, one with the vectorized law and one with the generic path, over a run in which
+// grains fall, land, slide and settle (neighbour-list rebuilds, contacts opening and closing).
+TEST(PairLoop, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
+  ss::Scene s = ss::parse_scene("[bed]\nlength_mm = 10\nthickness_mm = 2\nseed = 4\n", "pair_loop");
+  ss::Scene s2 = s;
+  s2.contact.law = "test_cundall_strack_scalar";
+  ss::World a(s), b(s2);
+  ASSERT_EQ(b.grain_law().name(), "test_cundall_strack_scalar");
+  ss::deposit_bed(a);
+  ss::deposit_bed(b);
+  a.init();
+  b.init();
+  ASSERT_TRUE(same_state(a.grains, b.grains));
+  const uint64_t builds0 = a.neighbors.builds;
+  uint64_t contacts = 0;
+  for (int k = 0; k < 12; ++k) {
+    a.run(2000);
+    b.run(2000);
+    ASSERT_TRUE(same_state(a.grains, b.grains)) << "after " << a.grains.step << " steps";
+    contacts += a.last_stats.contacts;
+  }
+  EXPECT_GT(a.neighbors.builds - builds0, 3u);
+  EXPECT_GT(contacts, 100u);
+  ASSERT_EQ(a.neighbors.j, b.neighbors.j);
+  for (size_t k = 0; k < a.neighbors.hist.size(); ++k) {
+    const ss::PairHistory ha = a.neighbors.hist[k], hb = b.neighbors.hist[k];
+    ASSERT_TRUE(same_bits(ha.sx, hb.sx) && same_bits(ha.sy, hb.sy) && ha.touching == hb.touching) << "history " << k;
+  }
+}
+
+}  // namespace
