@@ -1147,10 +1147,14 @@ struct Shell::Impl {
       need_scene("checkpoint save");
       ensure_built();
       const std::string path = out_path(a.w[2]);
-      ex->save_checkpoint(path, {{"scene_file", scene_file},
-                                 {"overrides", overrides},
-                                 {"scene_text", scene_text},
-                                 {"written_by", "sandslider shell"}});
+      try {
+        ex->save_checkpoint(path, {{"scene_file", scene_file},
+                                   {"overrides", overrides},
+                                   {"scene_text", scene_text},
+                                   {"written_by", "sandslider shell"}});
+      } catch (const StateFileError& e) {
+        throw ShellError(kOutput, e.what());  // a file that cannot be written is an output error
+      }
       say(fmt("saved %s: step %llu, ", path.c_str(), static_cast<unsigned long long>(ex->world().grains.step)) +
           state_line());
       return;

@@ -37,7 +37,7 @@ fs::path tmpdir(const std::string& name) {
 // for all the tests of this file.
 const char* kTinyScene =
     "[scene]\nname = \"tiny_shell\"\n[bed]\nlength_mm = 25\nthickness_mm = 2\n[contact]\nkn_N_per_m = 100\n"
-    "[slider]\nlength_mm = 4\nmass_g = 0.005\n[run]\ndistance_mm = 3\nrest_time_s = 0.01\n"
+    "[slider]\nlength_mm = 4\nmass_g = 0.005\n[run]\ndistance_mm = 3\nrest_time_s = 0.002\n"
     "[window]\nahead_mm = 3\nbehind_mm = 4\n[output]\nwidth_px = 320\nheight_px = 180\nview_width_mm = 12\n";
 
 std::string tiny_scene(const fs::path& d) {
