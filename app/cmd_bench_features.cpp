@@ -129,7 +129,12 @@ void run_bench_features(BenchFeaturesArgs& a) {
       std::printf("%10.0f %10zu %8s %12.2f %10.4f %10.4f %10.0f\n", b.bed_length_mm, b.bed_grains,
                   b.bed_from_cache ? "yes" : "no", b.prepare_wall_s, b.wall_s_per_mm, b.cpu_s_per_mm,
                   b.active_grains_mean);
-    if (r.bed_lengths.size() >= 2) add("bed_length_ratio", r.bed_length_ratio);
+    if (r.bed_lengths.size() >= 2) {
+      std::printf("(longest / shortest bed, time per mm: %.4g wall, %.4g CPU)\n", r.bed_length_ratio,
+                  r.bed_length_cpu_ratio);
+      add("bed_length_ratio", r.bed_length_ratio);
+      add("bed_length_cpu_ratio", r.bed_length_cpu_ratio);
+    }
   }
   if (!a.quiet) std::cerr << "bench features: wrote " << opt.out_dir << "/bench_features.json" << std::endl;
   std::printf("%s\n", last.c_str());

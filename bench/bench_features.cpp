@@ -152,6 +152,7 @@ nlohmann::json FeatureBenchResult::to_json() const {
   j["bed_lengths"] = nlohmann::json::array();
   for (const auto& c : bed_lengths) j["bed_lengths"].push_back(c.to_json());
   j["bed_length_ratio"] = bed_length_ratio;
+  j["bed_length_cpu_ratio"] = bed_length_cpu_ratio;
   return j;
 }
 
@@ -354,32 +355,70 @@ FeatureBenchResult run_feature_bench(const FeatureBenchOptions& opt, const Outpu
     fs::remove(prepared);
   }
 
-  for (double L : opt.bed_lengths_mm) {
-    std::vector<std::string> set = opt.bed_set;
-    set.push_back("bed.length_mm=" + fmt(L, 17));
-    set.push_back("run.distance_mm=" + fmt(opt.bed_track_mm, 17));
-    const Scene sc = scene_with(set);
-    BedLengthCase b;
-    b.bed_length_mm = L;
-    Experiment ex(sc);
-    log("bed length " + fmt(L) + " mm: preparing (a bed not in the cache is settled first)");
-    const double t0 = wall_now();
-    ex.prepare(bo, progress);
-    b.prepare_wall_s = wall_now() - t0;
-    b.bed_grains = ex.bed().grains;
-    b.bed_from_cache = ex.bed().from_cache;
-    const double c0 = cpu_now();
-    const ExperimentResult res = ex.run(nullptr);
-    b.drive_cpu_s = cpu_now() - c0;
-    b.drive_wall_s = res.summary["wall_seconds"].get<double>();
-    b.track_mm = res.summary["distance_mm"].get<double>();
-    b.wall_s_per_mm = b.drive_wall_s / b.track_mm;
-    b.cpu_s_per_mm = b.drive_cpu_s / b.track_mm;
-    b.active_grains_mean = res.summary["active_grains_mean"].get<double>();
-    b.steps = res.summary["steps"].get<uint64_t>();
-    log("bed length " + fmt(L) + " mm: " + fmt(b.wall_s_per_mm) + " s/mm wall, " + fmt(b.cpu_s_per_mm) +
-        " s/mm CPU over " + fmt(b.track_mm) + " mm");
-    out.bed_lengths.push_back(b);
+  // The same track on each bed, prepared once each (the bed from the cache, or settled first),
+  // then driven side by side in chunks from checkpoints of the prepared states, `reps` times.
+  if (!opt.bed_lengths_mm.empty()) {
+    const size_t nb = opt.bed_lengths_mm.size();
+    std::vector<Scene> scenes;
+    std::vector<std::string> states;
+    std::vector<uint64_t> bsteps;
+    out.bed_lengths.resize(nb);
+    for (size_t b = 0; b < nb; ++b) {
+      const double L = opt.bed_lengths_mm[b];
+      std::vector<std::string> set = opt.bed_set;
+      set.push_back("bed.length_mm=" + fmt(L, 17));
+      set.push_back("run.distance_mm=" + fmt(opt.bed_track_mm, 17));
+      scenes.push_back(scene_with(set));
+      BedLengthCase& bc = out.bed_lengths[b];
+      bc.bed_length_mm = L;
+      Experiment ex(scenes.back());
+      log("bed length " + fmt(L) + " mm: preparing (a bed not in the cache is settled first)");
+      const double t0 = wall_now();
+      ex.prepare(bo, progress);
+      bc.prepare_wall_s = wall_now() - t0;
+      bc.bed_grains = ex.bed().grains;
+      bc.bed_from_cache = ex.bed().from_cache;
+      states.push_back(opt.out_dir + "/prepared_bed_" + std::to_string(b) + ".state");
+      ex.save_checkpoint(states.back(), {{"kind_of", "bench features, bed length"}});
+      bsteps.push_back(static_cast<uint64_t>(
+          std::ceil(scenes.back().run.distance_m / scenes.back().drive.speed_m_s / ex.world().dt())));
+    }
+    const uint64_t chunk = 4000;
+    std::vector<double> best_wall(nb, std::numeric_limits<double>::infinity()), best_cpu = best_wall;
+    for (int rep = 0; rep < opt.reps; ++rep) {
+      std::vector<std::unique_ptr<Experiment>> ex(nb);
+      std::vector<double> wall(nb, 0.0), cpu(nb, 0.0);
+      std::vector<ExperimentResult> res(nb);
+      std::vector<bool> finished(nb, false);
+      for (size_t b = 0; b < nb; ++b) ex[b] = Experiment::resume(scenes[b], states[b]);
+      const uint64_t most = *std::max_element(bsteps.begin(), bsteps.end());
+      for (uint64_t done = 0; done < most + chunk; done += chunk) {
+        for (size_t b = 0; b < nb; ++b) {
+          if (finished[b]) continue;
+          ex[b]->set_stop_at_step(done + chunk);
+          const double w0 = wall_now(), c0 = cpu_now();
+          res[b] = ex[b]->run(nullptr);
+          wall[b] += wall_now() - w0;
+          cpu[b] += cpu_now() - c0;
+          finished[b] = !ex[b]->interrupted();
+        }
+      }
+      for (size_t b = 0; b < nb; ++b) {
+        BedLengthCase& bc = out.bed_lengths[b];
+        best_wall[b] = std::min(best_wall[b], wall[b]);
+        best_cpu[b] = std::min(best_cpu[b], cpu[b]);
+        bc.drive_wall_s = best_wall[b];
+        bc.drive_cpu_s = best_cpu[b];
+        bc.track_mm = res[b].summary["distance_mm"].get<double>();
+        bc.wall_s_per_mm = bc.drive_wall_s / bc.track_mm;
+        bc.cpu_s_per_mm = bc.drive_cpu_s / bc.track_mm;
+        bc.active_grains_mean = res[b].summary["active_grains_mean"].get<double>();
+        bc.steps = res[b].summary["steps"].get<uint64_t>();
+        log("rep " + std::to_string(rep + 1) + " bed length " + fmt(bc.bed_length_mm) + " mm: " + fmt(wall[b]) +
+            " s wall, " + fmt(cpu[b]) + " s CPU over " + fmt(bc.track_mm) + " mm");
+      }
+    }
+    for (const auto& f : states) fs::remove(f);
   }
   if (out.bed_lengths.size() >= 2) {
     auto lo = std::min_element(out.bed_lengths.begin(), out.bed_lengths.end(),
@@ -387,6 +426,7 @@ FeatureBenchResult run_feature_bench(const FeatureBenchOptions& opt, const Outpu
     auto hi = std::max_element(out.bed_lengths.begin(), out.bed_lengths.end(),
                                [](const auto& a, const auto& b) { return a.bed_length_mm < b.bed_length_mm; });
     out.bed_length_ratio = hi->wall_s_per_mm / lo->wall_s_per_mm;
+    out.bed_length_cpu_ratio = hi->cpu_s_per_mm / lo->cpu_s_per_mm;
   }
   return out;
 }

@@ -12,7 +12,8 @@
 //      extra time per output and the ratio to the run without. Every case continues the same
 //      prepared state (a checkpoint), so that each integrates the very same steps.
 //   3. bed length (optional): the same track on beds of different lengths (e.g. 1 m and 3 m),
-//      the drive loop's wall time per mm of each, and their ratio.
+//      driven side by side in chunks as above; the drive loop's time per mm of each, and their
+//      ratio (the bed's preparation, from the cache or settled, is timed apart).
 //
 // All cases advance side by side in chunks of a few thousand steps (A, B, C, A, B, C, ...), so
 // that a change of the machine's load hits them alike; the time of each output is also measured
@@ -82,7 +83,7 @@ struct BedLengthCase {
   double bed_length_mm = 0;
   size_t bed_grains = 0;
   bool bed_from_cache = false;
-  double prepare_wall_s = 0;     // bed from the cache (or settled) + slider placed and at rest
+  double prepare_wall_s = 0;     // bed from the cache (or settled) + slider placed and at rest (once)
   double drive_wall_s = 0, drive_cpu_s = 0, track_mm = 0;
   double wall_s_per_mm = 0, cpu_s_per_mm = 0;
   double active_grains_mean = 0;
@@ -97,6 +98,7 @@ struct FeatureBenchResult {
   std::vector<TimedCase> outputs;  // none, frames, streamlines, contact_forces, recording
   std::vector<BedLengthCase> bed_lengths;
   double bed_length_ratio = 0;     // wall s/mm of the longest bed / of the shortest
+  double bed_length_cpu_ratio = 0; // the same from CPU time
   nlohmann::json to_json() const;
 };
 
