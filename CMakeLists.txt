@@ -51,6 +51,12 @@ target_compile_definitions(sandslider_physics ${SANDSLIDER_physics_SCOPE}
 # and no FMA contraction, so that a build for a newer ISA computes the same bits
 # (docs/performance.md). The default ISA stays baseline x86-64.
 target_compile_options(sandslider_physics PRIVATE -fno-math-errno -ffp-contract=off)
+# run.threads > 1 (World::step): OpenMP if the compiler has it, else the threads' shares run one
+# after the other (same results).
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(sandslider_physics ${SANDSLIDER_physics_SCOPE} OpenMP::OpenMP_CXX)
+endif()
 
 sandslider_room(render)
 target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_physics PkgConfig::PNG PkgConfig::OSMESA

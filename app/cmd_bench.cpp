@@ -51,6 +51,7 @@ void run_bench_engine(BenchEngineArgs& a) {
   if (opt.reps < 1) fail(kUsage, "bench engine: --reps must be at least 1");
   if (opt.steps < 1) fail(kUsage, "bench engine: --steps must be at least 1");
   if (!(opt.thickness_mm > 0)) fail(kUsage, "bench engine: --thickness-mm must be > 0");
+  if (opt.threads < 1) fail(kUsage, "bench engine: --threads " + std::to_string(opt.threads) + ": must be at least 1");
   try {
     make_out_dir(opt.out_dir);
   } catch (const std::exception& e) {
@@ -59,7 +60,9 @@ void run_bench_engine(BenchEngineArgs& a) {
   const nlohmann::json machine = bench::machine_info();
   if (!a.quiet)
     std::cerr << "sandslider bench engine: " << machine.value("cpu_model", std::string("?")) << ", "
-              << machine.value("nproc", 0) << " cores; one thread; steps " << opt.steps << " x " << opt.reps
+              << machine.value("nproc", 0) << " cores; "
+              << (opt.threads > 1 ? std::to_string(opt.threads) + " threads (and 1-thread reps)" : std::string("one thread"))
+              << "; steps " << opt.steps << " x " << opt.reps
               << " reps after " << opt.warmup << " warm-up steps" << std::endl;
   Progress progress("bed", a.quiet);
   const bench::LogFn log = [&](const std::string& s) {
@@ -90,7 +93,8 @@ void run_bench_engine(BenchEngineArgs& a) {
                   {"lmp", opt.lmp},
                   {"lammps_input", opt.lammps_input.empty() ? bench::default_lammps_input() : opt.lammps_input},
                   {"dt_lj", opt.dt_lj},
-                  {"gn_lj", opt.gn_lj}};
+                  {"gn_lj", opt.gn_lj},
+                  {"threads", opt.threads}};
   j["cases"] = nlohmann::json::array();
   for (const auto& c : cases) j["cases"].push_back(c.to_json());
 
@@ -121,6 +125,10 @@ void run_bench_engine(BenchEngineArgs& a) {
     fail(kOutput, e.what());
   }
   if (!a.quiet) std::cerr << "bench engine: wrote " << json_path << std::endl;
+  if (last.threads > 1)
+    std::printf("threads=%d grain_steps_per_second_1thread=%.4g thread_speedup=%s (the ratio below is %d threads "
+                "of ours against one of LAMMPS)\n",
+                last.threads, last.ours_1thread_gsps, g3(last.thread_speedup).c_str(), last.threads);
   std::printf("grain_steps_per_second=%.4g lammps_grain_steps_per_second=%s ratio=%s\n", last.ours_gsps,
               g3(last.lammps_gsps).c_str(), g3(last.ratio).c_str());
   std::fflush(stdout);
@@ -263,6 +271,9 @@ void add_bench_command(CLI::App& app) {
   c->add_option("--out,-o", a->opt.out_dir, "output folder (bench_engine.json, lammps/N*/)")->capture_default_str();
   c->add_option("--cache", a->opt.cache_dir, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
   c->add_flag("--rebuild", a->opt.rebuild_bed, "settle the beds again, ignoring the cache");
+  c->add_option("--threads", a->opt.threads,
+                "our engine's threads (run.threads); > 1 also times 1-thread reps for the speed-up")
+      ->capture_default_str();
   c->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c->callback([a] { run_bench_engine(*a); });
   add_bench_features_command(b);

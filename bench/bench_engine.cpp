@@ -51,11 +51,12 @@ double nan() { return std::numeric_limits<double>::quiet_NaN(); }
 // A JSON number, or null for nan/inf (JSON has no nan).
 nlohmann::json jnum(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-std::unique_ptr<World> make_world(const Scene& s, const GrainState& g0, double dt) {
+std::unique_ptr<World> make_world(const Scene& s, const GrainState& g0, double dt, int threads = 1) {
   auto w = std::make_unique<World>(s);
   w->walls = false;  // replaced by fixed grains, as in the LAMMPS input (add_wall_grains)
   w->grains = g0;
   w->set_dt(dt);
+  w->set_threads(threads);
   w->init();  // fresh list: no tangential history (touching = 0 everywhere), forces at dt = 0
   return w;
 }
@@ -378,6 +379,10 @@ nlohmann::json EngineBenchCase::to_json() const {
           {"lammps_best_seconds", jnum(lammps_best_s)},
           {"lammps_grain_steps_per_second", jnum(lammps_gsps)},
           {"ratio", jnum(ratio)},
+          {"threads", threads},
+          {"ours_1thread_seconds", ours_1thread_seconds},
+          {"grain_steps_per_second_1thread", jnum(ours_1thread_gsps)},
+          {"thread_speedup", jnum(thread_speedup)},
           {"ours_cpu_seconds", ours_cpu_seconds},
           {"lammps_cpu_seconds", lammps_cpu_seconds},
           {"grain_steps_per_cpu_second", jnum(ours_cpu_gsps)},
@@ -405,6 +410,7 @@ std::vector<EngineBenchCase> run_engine_bench(const EngineBenchOptions& opt, con
                                               const ProgressFn& progress) {
   if (opt.reps < 1) throw std::runtime_error("bench engine: --reps must be at least 1");
   if (opt.steps < 1) throw std::runtime_error("bench engine: --steps must be at least 1");
+  if (opt.threads < 1) throw std::runtime_error("bench engine: --threads must be at least 1");
   std::vector<size_t> sizes = opt.grains;
   std::sort(sizes.begin(), sizes.end());
   sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
@@ -504,7 +510,7 @@ std::vector<EngineBenchCase> run_engine_bench(const EngineBenchOptions& opt, con
     // 2. trajectory check
     c.max_dev_d = c.max_dev_v = c.max_dev_w = c.max_dev_lj_units_d = c.lammps_1ulp_d = nan();
     if (opt.trajectory_steps > 0) {
-      auto w = make_world(s, g0, c.dt_s);
+      auto w = make_world(s, g0, c.dt_s, opt.threads);
       w->run(opt.trajectory_steps);
       const GrainState& g = w->grains;
       for (size_t i = 0; i < g.size(); ++i) {
@@ -584,18 +590,30 @@ std::vector<EngineBenchCase> run_engine_bench(const EngineBenchOptions& opt, con
     c.lammps_best_s = c.lammps_gsps = c.ratio = c.lammps_cpu_gsps = c.cpu_ratio = nan();
     bool time_lammps = use_lammps && lammps_error.empty();
     const double gs = double(c.mobile) * double(opt.steps);
+    c.threads = opt.threads;
     for (int rep = 0; rep < opt.reps; ++rep) {
       const std::string rtag = std::to_string(rep + 1) + "/" + std::to_string(opt.reps);
+      if (opt.threads > 1) {
+        auto w = make_world(s, g0, c.dt_s, 1);
+        w->run(opt.warmup);
+        const double t0 = now_s();
+        w->run(opt.steps);
+        const double t = now_s() - t0;
+        c.ours_1thread_seconds.push_back(t);
+        log(tag + ": ours   rep " + rtag + ", 1 thread: " + fmt("%.3f", t) + " s, " + fmt("%.3g", gs / t) +
+            " grain-steps/s");
+      }
       {
-        auto w = make_world(s, g0, c.dt_s);
+        auto w = make_world(s, g0, c.dt_s, opt.threads);
         w->run(opt.warmup);
         const double t0 = now_s(), c0 = cpu_s();
         w->run(opt.steps);
         const double t = now_s() - t0, ct = cpu_s() - c0;
         c.ours_seconds.push_back(t);
         c.ours_cpu_seconds.push_back(ct);
-        log(tag + ": ours   rep " + rtag + ": " + fmt("%.3f", t) + " s (" + fmt("%.0f", 100.0 * ct / t) + "% CPU), " +
-            fmt("%.3g", gs / t) + " grain-steps/s");
+        log(tag + ": ours   rep " + rtag + (opt.threads > 1 ? ", " + std::to_string(opt.threads) + " threads" : "") +
+            ": " + fmt("%.3f", t) + " s (" + fmt("%.0f", 100.0 * ct / t) + "% CPU), " + fmt("%.3g", gs / t) +
+            " grain-steps/s");
       }
       if (!time_lammps) continue;
       c.lammps_log = adir + "/log.timing" + std::to_string(rep + 1) + ".lammps";
@@ -617,6 +635,11 @@ std::vector<EngineBenchCase> run_engine_bench(const EngineBenchOptions& opt, con
     }
     c.ours_best_s = *std::min_element(c.ours_seconds.begin(), c.ours_seconds.end());
     c.ours_gsps = gs / c.ours_best_s;
+    c.ours_1thread_gsps = c.thread_speedup = nan();
+    if (!c.ours_1thread_seconds.empty()) {
+      c.ours_1thread_gsps = gs / *std::min_element(c.ours_1thread_seconds.begin(), c.ours_1thread_seconds.end());
+      c.thread_speedup = c.ours_gsps / c.ours_1thread_gsps;
+    }
     c.ours_cpu_gsps = gs / *std::min_element(c.ours_cpu_seconds.begin(), c.ours_cpu_seconds.end());
     if (use_lammps && lammps_error.empty() && c.lammps_seconds.size() == static_cast<size_t>(opt.reps)) {
       c.lammps_ran = true;

@@ -14,7 +14,8 @@
 //   5. timing: R reps, interleaved (ours, LAMMPS, ours, ...); a rep is, in both codes, W warm-up
 //      steps from that state then S timed steps (ours in a fresh world, LAMMPS in a fresh process,
 //      its own "Loop time" of the S steps); best rep of each code;
-//      throughput = mobile grains * S / seconds.
+//      throughput = mobile grains * S / seconds. With --threads N > 1 our reps run N threads,
+//      and a 1-thread rep of ours comes before each, for the speed-up.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +47,7 @@ struct EngineBenchOptions {
   double dt_lj = 0.15708;  // dt / t0 (t_c / 20 of a diameter-d pair)
   double gn_lj = 0.6094;   // LAMMPS gamma_n in lj units (e = 0.5 for a d-d pair)
   double lammps_g = 0.0;   // LAMMPS g in lj units; 0 = exactly our 9.81 m/s^2
+  int threads = 1;         // our engine's threads (run.threads); > 1 also times 1-thread reps
 };
 
 struct EngineBenchCase {
@@ -65,6 +67,10 @@ struct EngineBenchCase {
   std::vector<double> lammps_seconds;
   double lammps_best_s = 0, lammps_gsps = 0;
   double ratio = 0;  // ours / LAMMPS (nan without LAMMPS)
+  // --threads N > 1: our N-thread reps above, and 1-thread reps of the same segment in between
+  int threads = 1;
+  std::vector<double> ours_1thread_seconds;
+  double ours_1thread_gsps = 0, thread_speedup = 0;  // nan with one thread
   // the same from CPU time (ours: process CPU time; LAMMPS: loop time x its "% CPU use"), less
   // sensitive to other processes on a shared machine
   std::vector<double> ours_cpu_seconds, lammps_cpu_seconds;

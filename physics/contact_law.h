@@ -50,6 +50,7 @@ struct PairForce {
 struct GrainState;
 class NeighborList;
 struct ForceStats;
+struct PairOutputs;
 
 class ContactLaw {
  public:
@@ -58,6 +59,11 @@ class ContactLaw {
   // All pairs of the list (both grains or one of them active): forces and torques added to the
   // grain arrays, begin/end called as pairs close and open.
   virtual void pair_forces(GrainState& g, NeighborList& nl, double dt, ForceStats& stats) const = 0;
+  // The same over the list entries [k0, k1) only, with each touching entry's force written into
+  // `out` at its index k instead of being added to the grains, so that threads can share the
+  // list; the world then adds them up per grain in list order (World::step, threads > 1).
+  virtual void pair_entries(GrainState& g, NeighborList& nl, double dt, ForceStats& stats, size_t k0, size_t k1,
+                            PairOutputs& out) const = 0;
   // One pair (walls, slider disks): begin/force/end handled through `h`. Returns zero force when
   // the pair does not touch (and ends its history).
   virtual PairForce pair(const PairInput& in, PairHistory& h, double dt) const = 0;

@@ -167,6 +167,17 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
   ++builds;
 }
 
+void NeighborList::build_transpose() {
+  const size_t n = start.empty() ? 0 : start.size() - 1;
+  in_start.assign(n + 1, 0);
+  for (uint32_t jj : j) ++in_start[jj + 1];
+  for (size_t g = 0; g < n; ++g) in_start[g + 1] += in_start[g];
+  in_k.resize(j.size());
+  std::vector<uint32_t> fill(in_start.begin(), in_start.end() - (n > 0 ? 1 : 0));
+  for (size_t k = 0; k < j.size(); ++k) in_k[fill[j[k]]++] = static_cast<uint32_t>(k);
+  transpose_build_ = builds;
+}
+
 std::vector<NeighborList::SavedPair> NeighborList::touching_pairs() const {
   std::vector<SavedPair> out;
   if (start.size() >= 2) {
@@ -188,6 +199,8 @@ void NeighborList::set_histories(const std::vector<SavedPair>& pairs) {
   hist.clear();
   rows.clear();
   i_of.clear();
+  in_start.clear();
+  in_k.clear();
   aside_.clear();
   for (const auto& p : pairs) aside_[key(p.i, p.j)] = p.h;
 }

@@ -83,6 +83,12 @@ class NeighborList {
   std::vector<uint32_t> rows;      // grains with a non-empty row, ascending
   std::vector<uint32_t> i_of;      // the row (grain i) of each entry k: the pair is (i_of[k], j[k])
 
+  // The list transposed, for the threaded force loop: the entries whose j is grain g, in list
+  // order, are in_k[in_start[g] .. in_start[g + 1]). Built on demand for the current list.
+  std::vector<uint32_t> in_start, in_k;
+  bool transpose_current() const { return transpose_build_ == builds && in_start.size() == start.size(); }
+  void build_transpose();
+
   // Every pair history with touching = 1 (list and aside), for saving.
   struct SavedPair {
     uint32_t i, j;
@@ -109,6 +115,7 @@ class NeighborList {
 
   double skin_ = 0.0;
   double r_max_ = 0.0;
+  uint64_t transpose_build_ = ~uint64_t(0);  // `builds` when in_start/in_k were made
   std::unordered_map<uint64_t, PairHistory> aside_;
   // scratch
   std::vector<int32_t> cell_head_, cell_next_;

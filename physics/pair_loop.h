@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "physics/contact_law.h"
 #include "physics/grains.h"
@@ -94,6 +95,43 @@ inline void force_block_of(const Law& law, PairBlock& b, double dt) {
   }
 }
 
+// Per list entry k (for the threaded loop): the force on i (j gets the opposite) and the two
+// torque terms, tau_i = -ti[k] and tau_j = -tj[k]; set for the touching entries only.
+struct PairOutputs {
+  std::vector<double> fx, fy, ti, tj;
+  void resize(size_t n) {
+    for (auto* v : {&fx, &fy, &ti, &tj}) v->resize(n);
+  }
+};
+
+// The block's histories written back, and its statistics, in list order.
+inline void finish_block(const PairBlock& b, PairHistories& H, ForceStats& st) {
+  for (int l = 0; l < b.n; ++l) {
+    const uint32_t k = b.k[l];
+    H.sx[k] = b.sx_out[l];
+    H.sy[k] = b.sy_out[l];
+    H.eta_n[k] = b.eta_n[l];
+    H.eta_t[k] = b.eta_t[l];
+    if (b.overlap[l] > st.max_overlap_m) {
+      st.max_overlap_m = b.overlap[l];
+      st.max_i = b.i[l];
+      st.max_j = b.j[l];
+    }
+  }
+  st.contacts += static_cast<uint64_t>(b.n);
+}
+
+// Pass 3 of the threaded loop: the block's forces stored per entry.
+inline void store_block(const PairBlock& b, PairOutputs& out) {
+  for (int l = 0; l < b.n; ++l) {
+    const uint32_t k = b.k[l];
+    out.fx[k] = b.fx[l];
+    out.fy[k] = b.fy[l];
+    out.ti[k] = b.radi[l] * b.tor[l];
+    out.tj[k] = b.radj[l] * b.tor[l];
+  }
+}
+
 // Pass 3: forces, torques and histories of the block's pairs, in list order.
 inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, ForceStats& st) {
   double* fx = g.fx.data();
@@ -101,7 +139,7 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
   double* tq = g.tq.data();
   const uint8_t* active = g.active.data();
   for (int l = 0; l < b.n; ++l) {
-    const uint32_t i = b.i[l], j = b.j[l], k = b.k[l];
+    const uint32_t i = b.i[l], j = b.j[l];
     if (active[i]) {
       fx[i] += b.fx[l];
       fy[i] += b.fy[l];
@@ -112,17 +150,8 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
       fy[j] -= b.fy[l];
       tq[j] -= b.radj[l] * b.tor[l];
     }
-    H.sx[k] = b.sx_out[l];
-    H.sy[k] = b.sy_out[l];
-    H.eta_n[k] = b.eta_n[l];
-    H.eta_t[k] = b.eta_t[l];
-    if (b.overlap[l] > st.max_overlap_m) {
-      st.max_overlap_m = b.overlap[l];
-      st.max_i = i;
-      st.max_j = j;
-    }
   }
-  st.contacts += static_cast<uint64_t>(b.n);
+  finish_block(b, H, st);
 }
 
 // Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry (in a
@@ -189,16 +218,22 @@ inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t
   }
 }
 
-// Passes 1-3 over the list entries [k0, k1).
+// Passes 1-3 over the list entries [k0, k1): forces added to the grains, or with `out` stored
+// per entry.
 template <class Law>
 void pair_loop_entries(const Law& law, GrainState& g, NeighborList& nl, double dt, ForceStats& st, size_t k0,
-                       size_t k1, PairBlock& b) {
+                       size_t k1, PairBlock& b, PairOutputs* out = nullptr) {
   for (size_t kb = k0; kb < k1; kb += PairBlock::kSize) {
     const int m = static_cast<int>(std::min<size_t>(PairBlock::kSize, k1 - kb));
     gather_block(law, g, nl, kb, m, b);
     if (b.n == 0) continue;
     force_block_of(law, b, dt);
-    scatter_block(b, g, nl.hist, st);
+    if (out) {
+      store_block(b, *out);
+      finish_block(b, nl.hist, st);
+    } else {
+      scatter_block(b, g, nl.hist, st);
+    }
   }
   b.n = 0;
 }
@@ -216,6 +251,11 @@ class LawAdapter final : public ContactLaw {
   std::string name() const override { return name_; }
   void pair_forces(GrainState& g, NeighborList& nl, double dt, ForceStats& st) const override {
     pair_loop(law_, g, nl, dt, st);
+  }
+  void pair_entries(GrainState& g, NeighborList& nl, double dt, ForceStats& st, size_t k0, size_t k1,
+                    PairOutputs& out) const override {
+    PairBlock b;
+    pair_loop_entries(law_, g, nl, dt, st, k0, k1, b, &out);
   }
   PairForce pair(const PairInput& in, PairHistory& h, double dt) const override {
     const double radsum = in.radi + in.radj;

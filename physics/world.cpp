@@ -5,6 +5,10 @@
 #include <cmath>
 #include <sstream>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace ss {
 
 namespace {
@@ -77,6 +81,44 @@ void kick_runs(GrainState& g, const std::vector<uint32_t>& runs, double h) {
   }
 }
 
+// runs (pairs [begin, end) of grain indices) cut into `parts` slices of nearly equal counts.
+void slice_runs(const std::vector<uint32_t>& runs, int parts, std::vector<std::vector<uint32_t>>& out) {
+  out.resize(static_cast<size_t>(parts));
+  uint64_t total = 0;
+  for (size_t k = 0; k + 1 < runs.size(); k += 2) total += runs[k + 1] - runs[k];
+  size_t k = 0;
+  uint32_t pos = runs.empty() ? 0 : runs[0];
+  for (int t = 0; t < parts; ++t) {
+    auto& o = out[static_cast<size_t>(t)];
+    o.clear();
+    uint64_t want = total * static_cast<uint64_t>(t + 1) / static_cast<uint64_t>(parts) -
+                    total * static_cast<uint64_t>(t) / static_cast<uint64_t>(parts);
+    while (want > 0 && k + 1 < runs.size()) {
+      const uint32_t take = static_cast<uint32_t>(std::min<uint64_t>(want, runs[k + 1] - pos));
+      o.push_back(pos);
+      o.push_back(pos + take);
+      pos += take;
+      want -= take;
+      if (pos == runs[k + 1]) {
+        k += 2;
+        if (k < runs.size()) pos = runs[k];
+      }
+    }
+  }
+}
+
+// f(t) for t = 0 .. threads-1, each on its own thread (OpenMP), or one after the other when the
+// build has no OpenMP (the results are the same either way).
+template <class F>
+void on_threads(int threads, F&& f) {
+#ifdef _OPENMP
+#pragma omp parallel num_threads(threads)
+  f(omp_get_thread_num());
+#else
+  for (int t = 0; t < threads; ++t) f(t);
+#endif
+}
+
 }  // namespace
 
 World::World(const Scene& scene) : scene_(scene) {
@@ -92,6 +134,7 @@ World::World(const Scene& scene) : scene_(scene) {
   tc_min_ = collision_time(scene_.contact, 0.5 * m_min);
   dt_ = scene_.run.dt_over_tc * tc_min_;
   neighbors.configure(0.1 * gp.diameter_m, r_max_);
+  set_threads(scene_.run.threads);
   wall_xlo = 0.0;
   wall_xhi = scene_.bed.length_m;
 }
@@ -117,6 +160,12 @@ void World::find_wall_candidates() {
 
 void World::compute_forces(double law_dt) {
   GrainState& g = grains;
+  if (threads_ > 1) {
+    pair_forces_threaded(law_dt);
+    if (walls) wall_forces(law_dt);
+    for (auto& t : tools) t->forces(*this, law_dt);
+    return;
+  }
   double* __restrict fx = g.fx.data();
   double* __restrict fy = g.fy.data();
   double* __restrict tq = g.tq.data();
@@ -136,6 +185,68 @@ void World::compute_forces(double law_dt) {
   grain_law_->pair_forces(g, neighbors, law_dt, last_stats);
   if (walls) wall_forces(law_dt);
   for (auto& t : tools) t->forces(*this, law_dt);
+}
+
+void World::pair_forces_threaded(double law_dt) {
+  GrainState& g = grains;
+  NeighborList& nl = neighbors;
+  const int T = threads_;
+  if (!nl.transpose_current()) nl.build_transpose();
+  const size_t K = nl.j.size();
+  pair_out_.resize(K);
+  thread_stats_.assign(static_cast<size_t>(T), ForceStats{});
+  slice_runs(g.active_runs, T, run_slices_);
+  // 1. the pairs, in T contiguous ranges of list entries: forces stored per entry
+  on_threads(T, [&](int t) {
+    const size_t k0 = K * static_cast<size_t>(t) / static_cast<size_t>(T);
+    const size_t k1 = K * static_cast<size_t>(t + 1) / static_cast<size_t>(T);
+    grain_law_->pair_entries(g, nl, law_dt, thread_stats_[static_cast<size_t>(t)], k0, k1, pair_out_);
+  });
+  // 2. per active grain, gravity then its pairs in list order (the entries where it is j come
+  //    first: their rows are above its own), as the one-thread loop adds them
+  const double grav = gravity_;
+  on_threads(T, [&](int t) {
+    const uint8_t* touching = nl.hist.touching.data();
+    const uint32_t* start = nl.start.data();
+    const uint32_t* in_start = nl.in_start.data();
+    const uint32_t* in_k = nl.in_k.data();
+    const double* ofx = pair_out_.fx.data();
+    const double* ofy = pair_out_.fy.data();
+    const double* oti = pair_out_.ti.data();
+    const double* otj = pair_out_.tj.data();
+    const auto& runs = run_slices_[static_cast<size_t>(t)];
+    for (size_t r = 0; r + 1 < runs.size(); r += 2)
+      for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) {
+        double fx = 0.0, fy = -grav * g.m[i], tq = 0.0;
+        for (uint32_t p = in_start[i]; p < in_start[i + 1]; ++p) {
+          const uint32_t k = in_k[p];
+          if (touching[k]) {
+            fx -= ofx[k];
+            fy -= ofy[k];
+            tq -= otj[k];
+          }
+        }
+        for (uint32_t k = start[i]; k < start[i + 1]; ++k)
+          if (touching[k]) {
+            fx += ofx[k];
+            fy += ofy[k];
+            tq -= oti[k];
+          }
+        g.fx[i] = fx;
+        g.fy[i] = fy;
+        g.tq[i] = tq;
+      }
+  });
+  // 3. statistics in list order (the first largest overlap wins, as in one thread)
+  last_stats = ForceStats{};
+  for (const ForceStats& st : thread_stats_) {
+    last_stats.contacts += st.contacts;
+    if (st.max_overlap_m > last_stats.max_overlap_m) {
+      last_stats.max_overlap_m = st.max_overlap_m;
+      last_stats.max_i = st.max_i;
+      last_stats.max_j = st.max_j;
+    }
+  }
 }
 
 void World::wall_forces(double law_dt) {
@@ -173,11 +284,27 @@ void World::step() {
   const double jump2 = jump * jump;
   const double lim2 = neighbors.displacement_check_limit2(g);
   int too_fast = 0, moved = 0;
-  if (lim2 >= 0.0) {
-    drift_runs<true>(g, runs, h, dt, jump2, neighbors.x_ref.data(), neighbors.y_ref.data(), lim2, too_fast, moved);
-  } else {  // no usable reference positions: the list is rebuilt anyway
-    drift_runs<false>(g, runs, h, dt, jump2, nullptr, nullptr, lim2, too_fast, moved);
-    moved = 1;
+  auto drift = [&](const std::vector<uint32_t>& part, int& fast, int& far) {
+    if (lim2 >= 0.0) {
+      drift_runs<true>(g, part, h, dt, jump2, neighbors.x_ref.data(), neighbors.y_ref.data(), lim2, fast, far);
+    } else {  // no usable reference positions: the list is rebuilt anyway
+      drift_runs<false>(g, part, h, dt, jump2, nullptr, nullptr, lim2, fast, far);
+      far = 1;
+    }
+  };
+  if (threads_ > 1) {
+    slice_runs(runs, threads_, run_slices_);
+    std::vector<int> flags(2 * static_cast<size_t>(threads_), 0);
+    on_threads(threads_, [&](int t) {
+      drift(run_slices_[static_cast<size_t>(t)], flags[2 * static_cast<size_t>(t)],
+            flags[2 * static_cast<size_t>(t) + 1]);
+    });
+    for (int t = 0; t < threads_; ++t) {
+      too_fast |= flags[2 * static_cast<size_t>(t)];
+      moved |= flags[2 * static_cast<size_t>(t) + 1];
+    }
+  } else {
+    drift(runs, too_fast, moved);
   }
   // Stop before the neighbour list is rebuilt around positions that mean nothing (a NaN, or
   // kilometres away): name the first non-finite grain, else the fastest.
@@ -218,7 +345,12 @@ void World::step() {
   // 3. forces
   compute_forces(dt_);
   // 4. half kick
-  kick_runs(g, runs, h);
+  if (threads_ > 1) {
+    slice_runs(runs, threads_, run_slices_);
+    on_threads(threads_, [&](int t) { kick_runs(g, run_slices_[static_cast<size_t>(t)], h); });
+  } else {
+    kick_runs(g, runs, h);
+  }
   for (auto& t : tools) t->second_half(*this, dt_);
   g.time_s += dt_;
   ++g.step;

@@ -84,6 +84,10 @@ class World {
   }
   void set_gravity(double g) { gravity_ = g; }
   void set_dt(double dt) { dt_ = dt; }
+  // Threads of the force loop and the integration (scene key run.threads). Any count gives the
+  // same bits: the pair forces are stored per list entry and added up per grain in list order.
+  int threads() const { return threads_; }
+  void set_threads(int n) { threads_ = n < 1 ? 1 : n; }
 
   EnergyBudget energy() const;
   double max_speed_m_s() const;   // of the active grains
@@ -103,6 +107,12 @@ class World {
   // as LAMMPS does, so that a first force evaluation does not move the histories).
   void compute_forces(double law_dt);
   void wall_forces(double law_dt);
+  // threads > 1: the pair forces per entry (threads share the list), then per grain
+  void pair_forces_threaded(double law_dt);
+  PairOutputs pair_out_;
+  std::vector<ForceStats> thread_stats_;
+  std::vector<std::vector<uint32_t>> run_slices_;  // active_runs cut into one slice per thread
+  int threads_ = 1;
 
   struct Backup {
     bool valid = false;
