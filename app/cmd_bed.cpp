@@ -43,7 +43,14 @@ void run_bed(const BedArgs& a) {
     BedOptions opt;
     opt.cache_dir = a.cache;
     opt.rebuild = a.rebuild;
+    opt.stop = catch_stop_signals();
+    // SANDSLIDER_BED_STOP_AT_STEP=k stops settling at step k exactly as Ctrl-C would (tests)
+    opt.stop_at_step = env_step("SANDSLIDER_BED_STOP_AT_STEP");
     info = prepare_bed(world, opt, progress.fn());
+  } catch (const BedInterrupted& e) {
+    std::cerr << "sandslider bed: " << e.what() << " (rerun: sandslider bed " << a.scene
+              << (a.set.empty() ? "" : " --set ...") << "; --rebuild starts over)" << std::endl;
+    std::exit(e.partial_file.empty() ? kOutput : kInterrupted);
   } catch (const SimulationError& e) {
     const std::string last = out + "/last_good.state";
     if (world.restore_last_good()) {
@@ -55,9 +62,16 @@ void run_bed(const BedArgs& a) {
       }
     }
     fail(kSimulation, e.what());
+  } catch (const StateWriteError& e) {
+    fail(kOutput, e.what());
   } catch (const StateFileError& e) {
     fail(kBadInput, e.what());
   }
+  if (!info.partial_refused.empty())
+    std::cerr << "sandslider bed: the partial state of an interrupted settling could not be used (" << info.partial_refused
+              << "); settled from the start" << std::endl;
+  if (!info.continued_from.empty())
+    std::cerr << "sandslider bed: continued the interrupted settling kept in " << info.continued_from << std::endl;
   if (info.from_cache)
     std::cerr << "sandslider bed: loaded the cached bed " << info.file << " (hash " << info.hash << ")" << std::endl;
   else
@@ -66,8 +80,14 @@ void run_bed(const BedArgs& a) {
   try {
     namespace fs = std::filesystem;
     const std::string copy = out + "/bed.state";
-    fs::copy_file(info.file, copy + ".tmp", fs::copy_options::overwrite_existing);
-    fs::rename(copy + ".tmp", copy);
+    try {
+      fs::copy_file(info.file, copy + ".tmp", fs::copy_options::overwrite_existing);
+      fs::rename(copy + ".tmp", copy);
+    } catch (const fs::filesystem_error& e) {
+      std::error_code ec;
+      fs::remove(copy + ".tmp", ec);  // never a half-copied bed
+      throw std::runtime_error(copy + ": cannot copy the bed there: " + e.code().message());
+    }
     nlohmann::json j = info.to_json();
     j["scene"] = scene.name;
     j["scene_file"] = scene.path;

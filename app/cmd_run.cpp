@@ -50,8 +50,11 @@ void run_run(RunArgs a) {
     try {
       resume_header = read_state_header(checkpoint);
     } catch (const StateFileError& e) {
-      fail(kBadInput, e.what());
+      fail(kBadInput, std::string(e.what()) + "; the run cannot be resumed from it (run its scene again)");
     }
+    if (resume_header.value("kind", std::string()) != "checkpoint")
+      fail(kBadInput, checkpoint + ": not a run checkpoint (kind \"" + resume_header.value("kind", std::string()) +
+                          "\"); --resume continues a run stopped by Ctrl-C or SIGTERM");
     if (!a.scene.empty() || !a.set.empty())
       fail(kUsage, "--resume takes the scene and its --set overrides from " + checkpoint + "; give neither");
     a.scene = resume_header.value("scene_file", std::string());
@@ -78,6 +81,11 @@ void run_run(RunArgs a) {
   }
   std::unique_ptr<Experiment> ex;
   Progress bed_progress("bed", a.quiet);
+  // Ctrl-C / SIGTERM from here on: settling the bed stops and keeps a partial state, the slider's
+  // rest phase ends, and the drive stops at its first step (a checkpoint at x = 0)
+  g_stop.store(false);
+  std::signal(SIGINT, on_run_signal);
+  std::signal(SIGTERM, on_run_signal);
   try {
     if (!a.resume.empty()) {
       ex = Experiment::resume(scene, checkpoint);
@@ -93,12 +101,26 @@ void run_run(RunArgs a) {
                 << " t_c (t_c = " << ex->world().tc_min() << " s)" << std::endl;
       BedOptions bo;
       bo.cache_dir = a.cache;
+      bo.stop = &g_stop;
+      // SANDSLIDER_BED_STOP_AT_STEP=k stops settling at step k exactly as Ctrl-C would (tests)
+      bo.stop_at_step = env_step("SANDSLIDER_BED_STOP_AT_STEP");
       ex->prepare(bo, bed_progress.fn());
       if (ex->bed().from_cache)
         std::cerr << "sandslider run: bed from the cache " << ex->bed().file << std::endl;
+      if (!ex->bed().partial_refused.empty())
+        std::cerr << "sandslider run: the partial state of an interrupted settling could not be used ("
+                  << ex->bed().partial_refused << "); settled the bed from the start" << std::endl;
+      if (!ex->bed().continued_from.empty())
+        std::cerr << "sandslider run: continued the interrupted settling kept in " << ex->bed().continued_from << std::endl;
     }
+  } catch (const BedInterrupted& e) {
+    std::cerr << "sandslider run: " << e.what() << "; the run itself has not started: rerun the same command (not --resume)"
+              << std::endl;
+    std::exit(e.partial_file.empty() ? kOutput : kInterrupted);
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
+  } catch (const StateWriteError& e) {
+    fail(kOutput, e.what());
   } catch (const StateFileError& e) {
     fail(kBadInput, e.what());
   } catch (const SimulationError& e) {
@@ -115,9 +137,6 @@ void run_run(RunArgs a) {
                            [&frames](const World& w, const Slider& s, double x, double due) { frames->frame(w, s, x, due); });
   Progress progress("run", a.quiet);
   ExperimentResult res;
-  g_stop.store(false);
-  std::signal(SIGINT, on_run_signal);
-  std::signal(SIGTERM, on_run_signal);
   ex->set_stop_flag(&g_stop);
   // SANDSLIDER_STOP_AT_STEP=k interrupts the drive at step k exactly as Ctrl-C would (tests)
   if (const char* k = std::getenv("SANDSLIDER_STOP_AT_STEP"); k && *k && a.resume.empty())
@@ -147,6 +166,12 @@ void run_run(RunArgs a) {
       std::cerr << "sandslider: could not write the last good state: " << w.what() << std::endl;
     }
     fail(kSimulation, e.what());
+  } catch (const std::exception& e) {
+    // a frame, the recording or the video could not be written (disk full, ...): the files
+    // already complete stay as they are (each is written atomically, a recording keeps its
+    // complete frames); there is no summary.json
+    fail(kOutput, std::string("output failed during the run at x = ") + std::to_string(ex->travel_m() * 1e3) +
+                      " mm: " + e.what());
   }
   try {
     frames->finish();

@@ -1,6 +1,7 @@
 #include "app/common.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -87,6 +88,25 @@ void make_out_dir(const std::string& dir) {
     throw std::runtime_error(dir + ": the output folder is an existing file");
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir + ": cannot create the output folder: " + ec.message());
+}
+
+namespace {
+std::atomic<bool> g_stop_signal{false};
+extern "C" void on_stop_signal(int) { g_stop_signal.store(true); }
+}  // namespace
+
+const std::atomic<bool>* catch_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return &g_stop_signal;
+}
+
+uint64_t env_step(const char* name) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtoull(v, nullptr, 10) : 0;
 }
 
 void fail(Exit code, const std::string& message) {

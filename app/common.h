@@ -1,7 +1,9 @@
 // Shared pieces of the subcommands: progress on stderr, atomic text output, error exits.
 #pragma once
 
+#include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -11,8 +13,15 @@
 namespace ss::app {
 
 // Exit codes: 0 ok, 1 usage (CLI11), 2 bad input (scene, files), 3 simulation stopped (blow-up,
-// not settled), 4 output could not be written.
-enum Exit { kOk = 0, kUsage = 1, kBadInput = 2, kSimulation = 3, kOutput = 4 };
+// not settled), 4 output could not be written, 130 interrupted (Ctrl-C or SIGTERM; what can be
+// continued was written).
+enum Exit { kOk = 0, kUsage = 1, kBadInput = 2, kSimulation = 3, kOutput = 4, kInterrupted = 130 };
+
+// From the first call on, SIGINT and SIGTERM raise the returned flag instead of ending the
+// process: the work stops at its next step boundary and writes what can be continued.
+const std::atomic<bool>* catch_stop_signals();
+// A test hook: the value of the environment variable `name` as a step number (0 when unset).
+uint64_t env_step(const char* name);
 
 // Prints "label: 42% | status | 1.2e7 grain-steps/s | ETA 0:12" at most once a second on stderr,
 // only when the work lasts longer than two seconds (short jobs stay quiet).

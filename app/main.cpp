@@ -3,6 +3,7 @@
 
 #include "app/commands.h"
 #include "app/common.h"
+#include "app/usage.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sandslider " SANDSLIDER_VERSION
@@ -20,10 +21,17 @@ int main(int argc, char** argv) {
   ss::app::add_shell_command(app);
   ss::app::add_render_command(app);
   ss::app::add_export_command(app);
+  if (argc > 1 && argv[1][0] != '-') {
+    if (const std::string m = ss::app::unknown_command_message(app, argv[1]); !m.empty()) {
+      std::cerr << "sandslider: error: " << m << std::endl;
+      return ss::app::kUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every command-line mistake exits 1 (kUsage), whatever CLI11's code
+    return app.exit(e) == 0 ? 0 : ss::app::kUsage;
   }
   return 0;
 }

@@ -27,6 +27,7 @@
 #include "app/common.h"
 #include "physics/bed.h"
 #include "physics/scene.h"
+#include "physics/state_io.h"
 
 namespace fs = std::filesystem;
 
@@ -898,19 +899,61 @@ std::string last_line(const std::string& path) {
   return last;
 }
 
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A run stopped by an earlier sweep (Ctrl-C, SIGTERM) left DIR/checkpoint.state: it is continued
+// (`run --resume DIR`) when the checkpoint is this run's (same scene text and overrides); one that
+// is not, or cannot be read, is removed and the run starts over. Returns the checkpoint's x [mm]
+// when resuming, a negative value otherwise.
+double resumable_checkpoint(const Sweep& s, const SweepRun& r, const std::string& dir, std::string& why_not) {
+  const std::string cp = dir + "/checkpoint.state";
+  if (!fs::exists(cp)) return -1;
+  try {
+    const nlohmann::json h = read_state_header(cp);
+    if (h.value("kind", std::string()) != "checkpoint") why_not = "not a run checkpoint";
+    else if (h.value("scene_text", std::string()) != file_bytes(s.scene)) why_not = "the scene file changed since";
+    else if (h.value("overrides", std::vector<std::string>()) != r.overrides) why_not = "other --set overrides";
+    if (why_not.empty()) {
+      double x = 0;
+      const auto& sig = h.at("experiment").at("signals");
+      if (sig.is_array() && !sig.empty()) x = sig.back().at(0).get<double>() * 1e3;
+      return x;
+    }
+  } catch (const std::exception& e) {
+    why_not = e.what();
+  }
+  std::error_code ec;
+  fs::remove(cp, ec);
+  return -1;
+}
+
 // Starts `sandslider run` for run r in its own process group; stdout/stderr to the run folder.
-pid_t spawn_run(const Sweep& s, const std::string& out, const SweepRun& r) {
+// `resumed_at_mm` gets the checkpoint's x when the run continues a stopped one (else < 0).
+pid_t spawn_run(const Sweep& s, const std::string& out, const SweepRun& r, double* resumed_at_mm = nullptr,
+                std::string* checkpoint_refused = nullptr) {
   const std::string dir = run_dir(out, r);
   make_out_dir(dir);
   std::remove((dir + "/error.txt").c_str());
-  std::vector<std::string> args = {s.binary, "run", s.scene, "--out", dir, "-q"};
-  if (!s.cache.empty()) {
-    args.push_back("--cache");
-    args.push_back(s.cache);
-  }
-  for (const auto& o : r.overrides) {
-    args.push_back("--set");
-    args.push_back(o);
+  std::string why_not;
+  const double resume_x = resumable_checkpoint(s, r, dir, why_not);
+  if (resumed_at_mm) *resumed_at_mm = resume_x;
+  if (checkpoint_refused) *checkpoint_refused = why_not;
+  std::vector<std::string> args;
+  if (resume_x >= 0) {
+    args = {s.binary, "run", "--resume", dir, "-q"};
+  } else {
+    args = {s.binary, "run", s.scene, "--out", dir, "-q"};
+    if (!s.cache.empty()) {
+      args.push_back("--cache");
+      args.push_back(s.cache);
+    }
+    for (const auto& o : r.overrides) {
+      args.push_back("--set");
+      args.push_back(o);
+    }
   }
   std::string cmd;
   for (const auto& a : args) {
@@ -941,8 +984,9 @@ pid_t spawn_run(const Sweep& s, const std::string& out, const SweepRun& r) {
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
-    const int fo = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int fe = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int keep = resume_x >= 0 ? O_APPEND : O_TRUNC;  // a resumed run's log follows the stopped part's
+    const int fo = ::open(out_path.c_str(), O_WRONLY | O_CREAT | keep, 0644);
+    const int fe = ::open(err_path.c_str(), O_WRONLY | O_CREAT | keep, 0644);
     const int fi = ::open("/dev/null", O_RDONLY);
     if (fo >= 0) ::dup2(fo, 1);
     if (fe >= 0) ::dup2(fe, 2);
@@ -1091,21 +1135,19 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
   try {
     while (true) {
       // signals
-      if (g_interrupts > seen_interrupts) {
+      // Ctrl-C or SIGTERM: no new runs, and the running ones are stopped with SIGTERM: each stops
+      // at a step boundary and writes its checkpoint (or, while settling its bed, the partial bed),
+      // which the next sweep continues. SIGKILL only for a run that has not exited 30 s later.
+      if (g_interrupts > seen_interrupts || g_terminate) {
         seen_interrupts = g_interrupts;
-        if (!stop_launching) {
-          stop_launching = true;
-          if (!running.empty())
-            say("sweep: interrupted: no new runs; waiting for the " + std::to_string(running.size()) +
-                " running (Ctrl-C again to stop them now)");
-        } else {
-          kill_children = true;
-        }
+        stop_launching = kill_children = true;
       }
-      if (g_terminate) stop_launching = kill_children = true;
-      if (kill_children && !announced_stop && !running.empty()) {
+      if (kill_children && !announced_stop) {
         announced_stop = true;
-        say("sweep: stopping the " + std::to_string(running.size()) + " running (they will run again next time)");
+        say(std::string("sweep: interrupted: no new runs") +
+            (running.empty() ? std::string()
+                             : "; stopping the " + std::to_string(running.size()) +
+                                   " running (each keeps a checkpoint; the same command continues them)"));
       }
       if (kill_children) {
         for (auto& c : running) {
@@ -1113,7 +1155,7 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
             c.killed = true;
             c.term_sent = Clock::now();
             ::kill(-c.pid, SIGTERM);
-          } else if (seconds_since(c.term_sent) > 10) {
+          } else if (seconds_since(c.term_sent) > 30) {
             ::kill(-c.pid, SIGKILL);
           }
         }
@@ -1130,9 +1172,16 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
           c.run = i;
           c.start = Clock::now();
           c.bed_lock = lock;
-          c.pid = spawn_run(s, out, s.runs[i]);
+          double resumed_at = -1;
+          std::string refused;
+          c.pid = spawn_run(s, out, s.runs[i], &resumed_at, &refused);
           started[i] = true;
           running.push_back(c);
+          if (resumed_at >= 0)
+            say("sweep: " + s.runs[i].id + ": continuing the stopped run from its checkpoint at x = " +
+                fmt_double(std::round(resumed_at * 100) / 100) + " mm");
+          else if (!refused.empty())
+            say("sweep: " + s.runs[i].id + ": its checkpoint was not used (" + refused + "); the run starts over");
         }
       }
       if (running.empty()) {
@@ -1156,7 +1205,9 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
         unlock(c.bed_lock);
         const SweepRun& r = s.runs[c.run];
         const double secs = seconds_since(c.start);
-        const bool killed = c.killed;
+        // a run that exited 130 was interrupted (by us, or by a signal sent to it): it kept its
+        // checkpoint and is pending, not failed
+        const bool killed = c.killed || (w > 0 && WIFEXITED(status) && WEXITSTATUS(status) == kInterrupted);
         const bool ok = w > 0 && record_end(out, r, status, killed);
         if (killed) {
           // pending again
@@ -1175,8 +1226,11 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
         const RunRecord rec = read_run(out, r);
         if (!killed && rec.status == RunStatus::Failed) failures.push_back(r.id + ": " + describe(rec));
         std::ostringstream o;
+        const std::string stopped =
+            fs::exists(run_dir(out, r) + "/checkpoint.state") ? "stopped (checkpoint kept: continued next time)"
+                                                              : "stopped (started over next time)";
         o << "[" << (killed ? std::string("-") : std::to_string(finished)) << "/" << todo.size() << "] " << r.id << " "
-          << (killed ? std::string("stopped") : describe(rec)) << " in " << hms(secs) << " | " << running.size()
+          << (killed ? stopped : describe(rec)) << " in " << hms(secs) << " | " << running.size()
           << " running | elapsed " << hms(seconds_since(t0)) << " | ETA " << (stop_launching ? std::string("-") : eta());
         say(o.str());
       }
@@ -1209,8 +1263,7 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
   } else if (t.failed) {
     say("sweep: " + std::to_string(t.failed) + " runs failed before and were not run again (--no-retry); see results.csv");
   }
-  if (g_terminate) code = 128 + g_terminate;
-  else if (stop_launching) code = 130;
+  if (stop_launching) code = kInterrupted;
   else if (t.failed) code = kSimulation;
   return code;
 }
@@ -1258,7 +1311,7 @@ int run_task(const Sweep& s, const std::string& out, size_t task, const RunnerOp
       if (bed_lock >= 0) break;
       if (!told) say("sweep: waiting for another task to build the bed " + r.bed_file);
       told = true;
-      if (g_interrupts || g_terminate) return 130;
+      if (g_interrupts || g_terminate) return kInterrupted;
       sleep_ms(1000);
     }
     if (bed_lock >= 0 && fs::exists(r.bed_file)) unlock(bed_lock);
@@ -1281,11 +1334,12 @@ int run_task(const Sweep& s, const std::string& out, size_t task, const RunnerOp
     sleep_ms(200);
   }
   unlock(bed_lock);
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kInterrupted) killed = true;  // it kept its checkpoint
   const bool ok = record_end(out, r, status, killed);
   const RunRecord rec = read_run(out, r);
   say("sweep " + s.name + ": task " + std::to_string(task) + " (" + r.id + ") " +
       (killed ? std::string("stopped") : describe(rec)) + " in " + hms(seconds_since(t0)));
-  if (killed) return g_terminate ? 128 + g_terminate : 130;
+  if (killed) return kInterrupted;
   return ok ? kOk : exit_code_of(status);
 }
 

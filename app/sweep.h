@@ -104,7 +104,7 @@ struct RunnerOptions {
   bool quiet = false;
 };
 // Runs what is missing, `jobs` processes at a time, rewriting the tables after every run.
-// Returns the exit code (0 all ok, 3 some failed, 130/143 interrupted, 4 output).
+// Returns the exit code (0 all ok, 3 some failed, 130 interrupted, 4 output).
 int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt);
 // Runs run number `task` of the manifest (one Slurm array task). Returns the run's exit code.
 int run_task(const Sweep& s, const std::string& out, size_t task, const RunnerOptions& opt);

@@ -1,9 +1,12 @@
 #include "physics/bed.h"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -129,18 +132,46 @@ void measure_bed(const World& w, BedInfo& info) {
   info.tc_s = w.tc_min();
 }
 
-BedInfo settle_bed(World& w, const ProgressFn& progress) {
+namespace {
+
+struct SettleControl {
+  const std::atomic<bool>* stop = nullptr;
+  uint64_t stop_at_step = 0;   // 0 = never
+  uint64_t step0 = 0;          // grains.step at the deposit
+  double wall_before = 0;      // wall seconds of earlier (interrupted) settling
+};
+
+// The settling loop from the world's present state (init() already done, or a loaded state).
+// Convergence is tested every 1000 steps counted from the deposit, so that a continuation from
+// any step makes the same decisions. Returns false when stopped (flag or stop_at_step).
+bool settle_loop(World& w, const ProgressFn& progress, const SettleControl& c, BedInfo& info) {
   const Scene& s = w.scene();
-  BedInfo info;
   const double t0 = now_s();
-  w.init();
-  const uint64_t step0 = w.grains.step;
-  const uint64_t chunk = 1000;
+  const uint64_t chunk = 1000, poll = 100;
   const double tmin = s.bed.settle_min_time_s, tmax = s.bed.settle_max_time_s;
   size_t mobile = 0;
   for (auto f : w.grains.fixed) mobile += f ? 0 : 1;
+  auto finish = [&] {
+    info.steps = w.grains.step - c.step0;
+    info.settle_time_s = w.grains.time_s;
+    info.wall_seconds = c.wall_before + now_s() - t0;
+    info.grain_steps_per_second =
+        info.wall_seconds > 0 ? double(mobile) * double(info.steps) / info.wall_seconds : 0;
+  };
   for (;;) {
-    w.run(chunk);
+    // up to the next multiple of `chunk`, `poll` steps at a time, watching the stop flag
+    const uint64_t done = w.grains.step - c.step0;
+    const uint64_t target = (done / chunk + 1) * chunk;
+    for (uint64_t k = done; k < target;) {
+      if ((c.stop && c.stop->load(std::memory_order_relaxed)) || (c.stop_at_step && k >= c.stop_at_step)) {
+        finish();
+        return false;
+      }
+      uint64_t n = std::min(poll, target - k);
+      if (c.stop_at_step && k < c.stop_at_step) n = std::min(n, c.stop_at_step - k);
+      w.run(n);
+      k += n;
+    }
     const double t = w.grains.time_s;
     const double vmax = w.max_speed_m_s();
     if (progress) {
@@ -163,11 +194,19 @@ BedInfo settle_bed(World& w, const ProgressFn& progress) {
       throw SimulationError(os.str());
     }
   }
-  info.steps = w.grains.step - step0;
-  info.settle_time_s = w.grains.time_s;
-  info.wall_seconds = now_s() - t0;
-  info.grain_steps_per_second = info.wall_seconds > 0 ? double(mobile) * double(info.steps) / info.wall_seconds : 0;
+  finish();
   measure_bed(w, info);
+  return true;
+}
+
+}  // namespace
+
+BedInfo settle_bed(World& w, const ProgressFn& progress) {
+  BedInfo info;
+  w.init();
+  SettleControl c;
+  c.step0 = w.grains.step;
+  settle_loop(w, progress, c, info);
   return info;
 }
 
@@ -195,30 +234,131 @@ std::string default_cache_dir(const Scene& s) {
   return ".sandslider-cache";
 }
 
+std::string partial_bed_file(const Scene& s, const std::string& cache_dir) {
+  const std::string dir = cache_dir.empty() ? default_cache_dir(s) : cache_dir;
+  return dir + "/bed-" + bed_hash(s) + ".partial.state";
+}
+
 BedInfo prepare_bed(World& w, const BedOptions& opt, const ProgressFn& progress) {
   const Scene& s = w.scene();
   const std::string dir = opt.cache_dir.empty() ? default_cache_dir(s) : opt.cache_dir;
   const std::string hash = bed_hash(s);
   const std::string file = dir + "/bed-" + hash + ".state";
+  const std::string partial = partial_bed_file(s, dir);
   namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string again = "; delete it (or run `sandslider bed --rebuild`) to settle the bed again";
   if (!opt.rebuild && fs::exists(file)) {
     const double t0 = now_s();
-    nlohmann::json header = load_state(w, file);
-    BedInfo info = BedInfo::from_json(header.at("bed"));
+    nlohmann::json header;
+    try {
+      header = load_state(w, file);
+    } catch (const StateWriteError&) {
+      throw;
+    } catch (const StateFileError& e) {
+      throw StateFileError(std::string("the cached bed is unusable: ") + e.what() + again);
+    }
+    if (header.value("kind", std::string()) != "bed" || !header.contains("bed") || !header["bed"].is_object())
+      throw StateFileError(file + ": not a settled bed (kind \"" + header.value("kind", std::string()) + "\")" + again);
+    BedInfo info;
+    try {
+      info = BedInfo::from_json(header.at("bed"));
+    } catch (const nlohmann::json::exception& e) {
+      throw StateFileError(file + ": the bed's header is incomplete: " + e.what() + again);
+    }
     info.from_cache = true;
     info.file = file;
     info.wall_seconds = now_s() - t0;
     return info;
   }
-  deposit_bed(w);
-  BedInfo info = settle_bed(w, progress);
+  if (opt.rebuild) fs::remove(partial, ec);
+  // the cache must take the bed: found out now, not after minutes of settling
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw StateWriteError(dir + ": cannot create the bed cache folder: " +
+                          (ec ? ec.message() : std::string("it is an existing file")));
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw StateWriteError(dir + ": the bed cache folder is not writable: " + std::strerror(errno));
+
+  BedInfo info;
+  SettleControl c;
+  c.stop = opt.stop;
+  c.stop_at_step = opt.stop_at_step;
+  bool continued = false;
+  if (!opt.rebuild && fs::exists(partial)) {
+    // an interrupted settling of this very bed: continue it
+    // (the header is checked first; load_state leaves the world untouched when it refuses a file)
+    try {
+      const nlohmann::json h = read_state_header(partial);
+      if (h.value("kind", std::string()) != "bed_partial" || h.value("hash", std::string()) != hash)
+        throw StateFileError(partial + ": not a partial bed of this scene (kind \"" + h.value("kind", std::string()) +
+                             "\", hash \"" + h.value("hash", std::string()) + "\")");
+      uint64_t step0 = 0;
+      double wall = 0;
+      try {
+        step0 = h.at("settle").at("step0").get<uint64_t>();
+        wall = h.at("settle").at("wall_seconds").get<double>();
+      } catch (const nlohmann::json::exception& e) {
+        throw StateFileError(partial + ": the partial bed's header is incomplete: " + e.what());
+      }
+      load_state(w, partial);
+      if (step0 > w.grains.step) throw StateFileError(partial + ": settling began after the saved step");
+      c.step0 = step0;
+      c.wall_before = wall;
+      continued = true;
+      info.continued_from = partial;
+    } catch (const StateFileError& e) {
+      // unusable (damaged, another version): start over, and say so
+      info.partial_refused = e.what();
+      if (w.grains.size()) throw;  // cannot happen (see above); never settle on top of a loaded state
+    }
+  }
+  if (!continued) {
+    deposit_bed(w);
+    w.init();
+    c.step0 = w.grains.step;
+  }
+  const bool settled = settle_loop(w, progress, c, info);
+  if (!settled) {
+    std::string werr;
+    try {
+      fs::create_directories(dir, ec);
+      if (ec) throw StateWriteError(dir + ": cannot create the bed cache folder: " + ec.message());
+      const nlohmann::json header = {{"kind", "bed_partial"},
+                                     {"scene", s.name},
+                                     {"hash", hash},
+                                     {"note", "an interrupted settling, NOT a settled bed; sandslider continues it"},
+                                     {"settle",
+                                      {{"step0", c.step0},
+                                       {"steps", info.steps},
+                                       {"time_s", w.grains.time_s},
+                                       {"wall_seconds", info.wall_seconds}}}};
+      save_state(w, partial, header);
+    } catch (const StateFileError& e) {
+      werr = e.what();
+    }
+    std::ostringstream os;
+    os.precision(4);
+    os << "interrupted while settling the bed at t = " << w.grains.time_s << " s of simulated time (" << info.steps
+       << " steps; settled means t >= " << s.bed.settle_min_time_s << " s and every grain slower than "
+       << s.bed.rest_speed_m_s * 1e3 << " mm/s): there is no settled bed yet; ";
+    if (werr.empty())
+      os << "the partial state is kept in " << partial << " (not a bed); rerunning continues settling from it";
+    else
+      os << "the partial state could not be written (" << werr << "); rerunning starts settling over";
+    throw BedInterrupted(os.str(), werr.empty() ? partial : std::string(), werr, w.grains.time_s, info.steps);
+  }
   info.hash = hash;
   info.file = file;
-  std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw StateFileError(dir + ": cannot create the bed cache folder: " + ec.message());
+  if (ec) throw StateWriteError(dir + ": cannot create the bed cache folder: " + ec.message());
   nlohmann::json header = {{"kind", "bed"}, {"scene", s.name}, {"hash", hash}, {"bed", info.to_json()}};
-  save_state(w, file, header);
+  try {
+    save_state(w, file, header);
+  } catch (const StateWriteError& e) {
+    throw StateWriteError(std::string("the settled bed could not be written to the cache: ") + e.what());
+  }
+  fs::remove(partial, ec);
   return info;
 }
 

@@ -38,7 +38,7 @@ std::vector<double> ray_cast_surface(const World& w, double x0_m, double x1_m, d
 
 Experiment::Experiment(const Scene& s) : scene_(s) {
   if (!s.slider.enabled)
-    throw SceneError(s.path, "slider", "", "the scene has no [slider] table: sandslider run needs one");
+    throw SceneError(s.path, "", "", "the scene has no [slider] table: sandslider run needs one");
   world_ = std::make_unique<World>(s);
 }
 
@@ -47,9 +47,7 @@ double Experiment::travel_m() const { return slider_->x - x_start_; }
 void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) {
   const Scene& s = scene_;
   const double d = s.grains.diameter_m;
-  bed_ = prepare_bed(*world_, bed_opt, progress);
-  h0_surface_ = bed_.surface_y_m;
-
+  // the slider and the track are checked before the bed is settled (which may take minutes)
   auto slider = std::make_unique<Slider>(s, s.contact);
   slider_ = slider.get();
   // extents of the slider in x about its plate middle
@@ -65,9 +63,15 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
     os.precision(4);
     os << "the bed is too short for the track: start " << x_start_ * 1e3 << " mm + distance " << s.run.distance_m * 1e3
        << " mm + slider front " << bx_max * 1e3 << " mm + window ahead "
-       << (s.window.enabled ? s.window.ahead_m * 1e3 : 0.0) << " mm needs bed.length_mm >= " << need * 1e3;
-    throw SceneError(s.path, "bed.length_mm", std::to_string(s.bed.length_m * 1e3), os.str());
+       << (s.window.enabled ? s.window.ahead_m * 1e3 : 0.0) << " mm needs bed.length_mm >= " << need * 1e3
+       << " (or a shorter run.distance_mm)";
+    std::ostringstream v;
+    v.precision(10);
+    v << s.bed.length_m * 1e3;
+    throw SceneError(s.path, "bed.length_mm", v.str(), os.str());
   }
+  bed_ = prepare_bed(*world_, bed_opt, progress);
+  h0_surface_ = bed_.surface_y_m;
   slider_->place_on_bed(*world_, x_start_);
   world_->tools.push_back(std::move(slider));
   // the window around the slider; grains outside it stay as they settled

@@ -294,6 +294,17 @@ FrameSnapshot decode_frame(const std::string& raw, const std::string& where) {
   const auto dfx = d.vec<double>("slider/disk_fx_N", &nd), dfy = d.vec<double>("slider/disk_fy_N", &nd);
   f.slider_disks.resize(nd);
   for (size_t k = 0; k < nd; ++k) f.slider_disks[k] = {dx[k], dy[k], dr[k], dfx[k], dfy[k]};
+  // what readers of a frame index with: a contact names a grain of the frame, and a grain or a
+  // slider disk (j = -1 - disk) of it
+  for (size_t k = 0; k < nc; ++k) {
+    const auto& c = f.contacts[k];
+    const bool i_ok = c.i >= 0 && static_cast<uint64_t>(c.i) < ng;
+    const bool j_ok = c.j >= 0 ? static_cast<uint64_t>(c.j) < ng : static_cast<uint64_t>(-1 - int64_t{c.j}) < nd;
+    if (!i_ok || !j_ok)
+      throw RecordingError(where + ": contact " + std::to_string(k) + " (" + std::to_string(c.i) + ", " +
+                           std::to_string(c.j) + ") names a grain or slider disk the frame does not have (" +
+                           std::to_string(ng) + " grains, " + std::to_string(nd) + " disks)");
+  }
   return f;
 }
 
@@ -555,7 +566,10 @@ void RecordingReader::scan() {
       hurt(pos, "the record says it is frame " + std::to_string(h.index));
       break;
     }
-    if ((h.flags & ~kKnownFlags) != 0 || h.raw > kMaxRawPayload || (!(h.flags & kFlagZlib) && h.stored != h.raw)) {
+    // (zlib cannot inflate more than 1032 bytes per stored byte: a larger raw length is damage,
+    // and reading it would allocate that much)
+    if ((h.flags & ~kKnownFlags) != 0 || h.raw > kMaxRawPayload || (!(h.flags & kFlagZlib) && h.stored != h.raw) ||
+        ((h.flags & kFlagZlib) && h.raw > 1032 * h.stored + 64)) {
       hurt(pos, "the record header is invalid (flags or lengths)");
       break;
     }

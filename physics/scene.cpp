@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -839,8 +841,10 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 }
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw SceneError(path, "", "", "is a folder, not a scene file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, "", "", "cannot open scene file");
+  if (!in) throw SceneError(path, "", "", std::string("cannot open scene file: ") + std::strerror(errno));
   std::stringstream buf;
   buf << in.rdbuf();
   if (in.bad()) throw SceneError(path, "", "", "cannot read scene file");

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstddef>
+#include <cmath>
 #include <cstdio>
 #include <algorithm>
 #include <cstring>
@@ -30,6 +32,18 @@ struct WallEntry {
   uint32_t i = 0, pad = 0;
   PairHistory h;
 };
+
+// PairHistory has padding after `touching`: its bytes are whatever the memory held. Records
+// that hold one are written field by field into zeroed bytes, so that a state file is a
+// function of the state alone (two runs that agree write the same file, byte for byte).
+void put_history(char* at, const PairHistory& h) {
+  std::memcpy(at + offsetof(PairHistory, sx), &h.sx, sizeof h.sx);
+  std::memcpy(at + offsetof(PairHistory, sy), &h.sy, sizeof h.sy);
+  std::memcpy(at + offsetof(PairHistory, eta_n), &h.eta_n, sizeof h.eta_n);
+  std::memcpy(at + offsetof(PairHistory, eta_t), &h.eta_t, sizeof h.eta_t);
+  std::memcpy(at + offsetof(PairHistory, touching), &h.touching, sizeof h.touching);
+}
+static_assert(sizeof(PairHistory) == 40, "PairHistory changed: update put_history (and the state format)");
 
 struct Writer {
   std::string buf;
@@ -65,7 +79,7 @@ struct Reader {
   std::vector<T> get_vec(size_t expect) {
     const uint64_t n = get<uint64_t>();
     if (n != expect) fail("array length " + std::to_string(n) + " where " + std::to_string(expect) + " was expected");
-    if (pos + n * sizeof(T) > buf.size()) fail("unexpected end of data");
+    if (n > (buf.size() - pos) / sizeof(T)) fail("unexpected end of data (array of " + std::to_string(n) + ")");
     std::vector<T> v(n);
     std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
     pos += n * sizeof(T);
@@ -79,33 +93,101 @@ void write_all(int fd, const std::string& data, const std::string& path) {
     const ssize_t k = ::write(fd, data.data() + off, data.size() - off);
     if (k < 0) {
       if (errno == EINTR) continue;
-      throw StateFileError(path + ": write failed: " + std::strerror(errno));
+      throw StateWriteError(path + ": write failed: " + std::strerror(errno));
     }
     off += static_cast<size_t>(k);
   }
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw StateFileError(path + ": cannot open state file: " + std::strerror(errno));
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw StateFileError(path + ": cannot open state file: " + std::strerror(errno));
+  std::string out;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t k = ::read(fd, buf, sizeof buf);
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) {
+      const int err = errno;
+      ::close(fd);
+      // EISDIR: a folder where the state file was expected
+      throw StateFileError(path + ": cannot read state file: " + std::strerror(err));
+    }
+    if (k == 0) break;
+    out.append(buf, static_cast<size_t>(k));
+  }
+  ::close(fd);
+  return out;
+}
+
+bool finite_all(const std::vector<double>& v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
 }
 
 nlohmann::json parse_header(const std::string& buf, const std::string& path, size_t& pos) {
+  if (buf.size() >= 16 && std::memcmp(buf.data(), kMagic, 16) == 0 && buf.size() < 24)
+    throw StateFileError(path + ": truncated: " + std::to_string(buf.size()) + " bytes, the state file's header needs 24");
   if (buf.size() < 24 || std::memcmp(buf.data(), kMagic, 16) != 0)
-    throw StateFileError(path + ": not a sandslider state file (bad magic)");
+    throw StateFileError(path + ": not a sandslider state file (" +
+                         (buf.empty() ? std::string("empty") : "no SANDSLIDER-STATE magic at the start") + ")");
   uint32_t version, hlen;
   std::memcpy(&version, buf.data() + 16, 4);
   std::memcpy(&hlen, buf.data() + 20, 4);
   if (version != kStateFormatVersion)
     throw StateFileError(path + ": state file format version " + std::to_string(version) + ", this sandslider reads version " +
-                         std::to_string(kStateFormatVersion) + " (re-create the bed)");
-  if (24 + static_cast<size_t>(hlen) > buf.size()) throw StateFileError(path + ": truncated header");
+                         std::to_string(kStateFormatVersion) + " (it was written by another version of sandslider)");
+  if (24 + static_cast<size_t>(hlen) > buf.size())
+    throw StateFileError(path + ": truncated: the header of " + std::to_string(hlen) + " bytes runs past the end of the file (" +
+                         std::to_string(buf.size()) + " bytes)");
   pos = 24 + hlen;
+  nlohmann::json h;
   try {
-    return nlohmann::json::parse(buf.substr(24, hlen));
+    h = nlohmann::json::parse(buf.substr(24, hlen));
   } catch (const std::exception& e) {
     throw StateFileError(path + ": corrupted header: " + e.what());
+  }
+  if (!h.is_object()) throw StateFileError(path + ": corrupted header: not a JSON object");
+  if (h.contains("kind") && !h["kind"].is_string()) throw StateFileError(path + ": corrupted header: \"kind\" is not a string");
+  return h;
+}
+
+// A section tag as text (a corrupted one may hold any bytes).
+std::string printable(const std::string& tag) {
+  std::string out;
+  for (unsigned char c : tag) {
+    if (c >= 32 && c < 127) {
+      out += static_cast<char>(c);
+    } else {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02x", c);
+      out += b;
+    }
+  }
+  return out;
+}
+
+// Values a state of this scene can hold; anything else is a damaged file (the checksums only
+// say that the bytes are the ones written).
+void check_values(const World& w, const GrainState& g, const std::vector<double>& xr, const std::vector<double>& yr,
+                  const std::vector<uint8_t>& active, const std::string& path) {
+  auto bad = [&](const std::string& what) { throw StateFileError(path + ": impossible values in section GRNS/NREF: " + what); };
+  for (auto* v : {&g.x, &g.y, &g.vx, &g.vy, &g.w, &g.fx, &g.fy, &g.tq, &g.r, &g.m, &g.inv_m, &g.inv_I, &xr, &yr})
+    if (!finite_all(*v)) bad("a value that is not a finite number");
+  const double L = w.scene().bed.length_m;
+  // generous bounds (a bed is [0, L] wide and a few mm thick); they keep the cell list finite
+  const double xlo = -L, xhi = 2.0 * L, ylim = 1.0;
+  const double rmax = 1.000001 * w.r_max();
+  for (size_t i = 0; i < g.size(); ++i) {
+    if (g.x[i] < xlo || g.x[i] > xhi || xr[i] < xlo || xr[i] > xhi || std::fabs(g.y[i]) > ylim || std::fabs(yr[i]) > ylim)
+      bad("grain " + std::to_string(i) + " at (" + std::to_string(g.x[i]) + ", " + std::to_string(g.y[i]) +
+          ") m, outside the bed of this scene");
+    if (!(g.r[i] > 0) || g.r[i] > rmax)
+      bad("grain " + std::to_string(i) + " has radius " + std::to_string(g.r[i]) + " m (this scene's grains: up to " +
+          std::to_string(w.r_max()) + " m)");
+    if (!(g.m[i] > 0) || g.inv_m[i] < 0 || g.inv_I[i] < 0) bad("grain " + std::to_string(i) + " has a non-positive mass");
+    if (g.fixed[i] > 1 || active[i] > 1) bad("grain " + std::to_string(i) + " has a flag that is neither 0 nor 1");
   }
 }
 
@@ -159,16 +241,32 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   {
     Writer s;
     const auto pairs = w.neighbors.touching_pairs();
-    s.put_vec(pairs);
+    using P = NeighborList::SavedPair;
+    std::string bytes(pairs.size() * sizeof(P), '\0');
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      char* at = bytes.data() + k * sizeof(P);
+      std::memcpy(at + offsetof(P, i), &pairs[k].i, sizeof(uint32_t));
+      std::memcpy(at + offsetof(P, j), &pairs[k].j, sizeof(uint32_t));
+      put_history(at + offsetof(P, h), pairs[k].h);
+    }
+    s.put<uint64_t>(pairs.size());
+    s.buf += bytes;
     section("HIST", s.buf);
   }
   {
     Writer s;
     for (int side = 0; side < 2; ++side) {
-      std::vector<WallEntry> v;
-      for (const auto& [i, h] : w.wall_hist[side]) v.push_back({i, 0, h});
-      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.i < b.i; });
-      s.put_vec(v);
+      std::vector<std::pair<uint32_t, const PairHistory*>> v;
+      for (const auto& [i, h] : w.wall_hist[side]) v.push_back({i, &h});
+      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      std::string bytes(v.size() * sizeof(WallEntry), '\0');
+      for (size_t k = 0; k < v.size(); ++k) {
+        char* at = bytes.data() + k * sizeof(WallEntry);
+        std::memcpy(at + offsetof(WallEntry, i), &v[k].first, sizeof(uint32_t));
+        put_history(at + offsetof(WallEntry, h), *v[k].second);
+      }
+      s.put<uint64_t>(v.size());
+      s.buf += bytes;
     }
     section("WALL", s.buf);
   }
@@ -193,10 +291,10 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
 
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw StateFileError(path + ": cannot create: " + std::strerror(errno));
+  if (fd < 0) throw StateWriteError(path + ": cannot create: " + std::strerror(errno));
   try {
     write_all(fd, out, path);
-    if (::fsync(fd) != 0) throw StateFileError(path + ": fsync failed: " + std::strerror(errno));
+    if (::fsync(fd) != 0) throw StateWriteError(path + ": fsync failed: " + std::strerror(errno));
   } catch (...) {
     ::close(fd);
     std::remove(tmp.c_str());
@@ -204,11 +302,11 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   }
   if (::close(fd) != 0) {
     std::remove(tmp.c_str());
-    throw StateFileError(path + ": close failed: " + std::strerror(errno));
+    throw StateWriteError(path + ": close failed: " + std::strerror(errno));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());
-    throw StateFileError(path + ": rename failed: " + std::strerror(errno));
+    throw StateWriteError(path + ": rename failed: " + std::strerror(errno));
   }
 }
 
@@ -218,8 +316,9 @@ nlohmann::json read_state_header(const std::string& path) {
   return parse_header(buf, path, pos);
 }
 
-nlohmann::json load_state(World& w, const std::string& path) {
-  const std::string buf = read_file(path);
+nlohmann::json load_state(World& w, const std::string& path) { return load_state_bytes(w, read_file(path), path); }
+
+nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::string& path) {
   size_t pos = 0;
   nlohmann::json header = parse_header(buf, path, pos);
   GrainState g;
@@ -240,14 +339,16 @@ nlohmann::json load_state(World& w, const std::string& path) {
     std::memcpy(&tag, buf.data() + pos, 4);
     std::memcpy(&len, buf.data() + pos + 4, 8);
     const std::string tname(reinterpret_cast<const char*>(&tag), 4);
-    if (pos + 12 + len + 8 > buf.size())
-      throw StateFileError(path + ": truncated in section " + tname + " (needs " + std::to_string(pos + 20 + len) +
-                           " bytes, file has " + std::to_string(buf.size()) + ")");
+    if (len > buf.size() - pos - 12 || buf.size() - pos - 12 - len < 8)
+      throw StateFileError(path + ": truncated in section " + printable(tname) + " at byte " + std::to_string(pos) +
+                           " (its " + std::to_string(len) + " bytes and checksum run past the end of the file, " +
+                           std::to_string(buf.size()) + " bytes)");
     const std::string payload = buf.substr(pos + 12, len);
     uint64_t sum;
     std::memcpy(&sum, buf.data() + pos + 12 + len, 8);
     if (sum != fnv1a(payload))
-      throw StateFileError(path + ": corrupted: checksum mismatch in section " + tname + " at byte " + std::to_string(pos));
+      throw StateFileError(path + ": corrupted: checksum mismatch in section " + printable(tname) + " at byte " +
+                           std::to_string(pos));
     Reader r{payload, 0, path, tname, pos + 12};
     if (tname == "GRNS") {
       n = r.get<uint64_t>();
@@ -267,40 +368,50 @@ nlohmann::json load_state(World& w, const std::string& path) {
       r.pos -= sizeof(uint64_t);
       pairs = r.get_vec<NeighborList::SavedPair>(k);
       for (const auto& p : pairs)
-        if (p.i >= n || p.j >= n) r.fail("pair history names grain " + std::to_string(std::max(p.i, p.j)));
+        if (p.i >= n || p.j >= n || p.i >= p.j)
+          r.fail("pair history (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ") is not a pair i < j of the " +
+                 std::to_string(n) + " grains");
     } else if (tname == "WALL") {
       for (int side = 0; side < 2; ++side) {
         const uint64_t k = r.get<uint64_t>();
         r.pos -= sizeof(uint64_t);
         wall[side] = r.get_vec<WallEntry>(k);
+        for (const auto& e : wall[side])
+          if (e.i >= n) r.fail("wall history names grain " + std::to_string(e.i) + " of " + std::to_string(n));
       }
     } else if (tname == "TOOL") {
       const uint64_t k = r.get<uint64_t>();
       for (uint64_t t = 0; t < k; ++t) {
         const uint64_t len = r.get<uint64_t>();
-        if (r.pos + len > payload.size()) r.fail("tool state longer than its section");
+        if (len > payload.size() - r.pos) r.fail("tool state longer than its section");
         tool_state.push_back(payload.substr(r.pos, len));
         r.pos += len;
       }
     } else if (tname == "TIME") {
       g.time_s = r.get<double>();
       g.step = r.get<uint64_t>();
+      if (!std::isfinite(g.time_s) || g.time_s < 0) r.fail("time " + std::to_string(g.time_s) + " s is not a time");
     } else if (tname == "END ") {
       seen_end = true;
     } else {
-      throw StateFileError(path + ": unknown section \"" + tname + "\" at byte " + std::to_string(pos));
+      throw StateFileError(path + ": unknown section \"" + printable(tname) + "\" at byte " + std::to_string(pos));
     }
     pos += 12 + len + 8;
   }
-  if (n == 0 || xr.size() != n) throw StateFileError(path + ": missing grain or reference section");
+  if (n == 0 || xr.size() != n || g.x.size() != n) throw StateFileError(path + ": missing grain or reference section");
+  if (pos != buf.size())
+    throw StateFileError(path + ": " + std::to_string(buf.size() - pos) + " stray bytes after the END section at byte " +
+                         std::to_string(pos));
+  check_values(w, g, xr, yr, active, path);
+  if (tool_state.size() != w.tools.size())
+    throw StateFileError(path + ": the file holds the state of " + std::to_string(tool_state.size()) +
+                         " tool(s), the scene has " + std::to_string(w.tools.size()));
+  // nothing above has touched the world: a refused file leaves it as it was
   g.active = active;
   w.grains = std::move(g);
   w.neighbors.set_histories(pairs);
   w.neighbors.x_ref = std::move(xr);
   w.neighbors.y_ref = std::move(yr);
-  if (tool_state.size() != w.tools.size())
-    throw StateFileError(path + ": the file holds the state of " + std::to_string(tool_state.size()) +
-                         " tool(s), the scene has " + std::to_string(w.tools.size()));
   for (int side = 0; side < 2; ++side) {
     w.wall_hist[side].clear();
     for (const auto& e : wall[side]) w.wall_hist[side][e.i] = e.h;

@@ -24,16 +24,27 @@ constexpr uint32_t kStateFormatVersion = 2;
 struct StateFileError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+// A state file that could not be written (disk full, file too large, permissions): an output
+// error (exit 4), where a StateFileError on reading is bad input (exit 2).
+struct StateWriteError : StateFileError {
+  using StateFileError::StateFileError;
+};
 
 // FNV-1a 64-bit hash of a byte string (section checksums, bed hashes).
 uint64_t fnv1a(const std::string& bytes);
 
-// Writes atomically (path.tmp, fsync, rename). Throws StateFileError (with errno text) on failure.
+// Writes atomically (path.tmp, fsync, rename). Throws StateWriteError (with errno text) on failure;
+// the file at `path`, if any, is then left as it was and no path.tmp remains.
 void save_state(const World& w, const std::string& path, const nlohmann::json& header);
 // Loads into a world built from the same scene; returns the header. The world is ready to step:
 // the neighbour list is the saved run's (rebuilt from its reference positions) and the forces are
 // the saved ones, so the continuation is bitwise identical. Do not call init() after it.
+// Every value is checked before the world is touched: a file that passes its checksums but holds
+// impossible values (non-finite or far-away positions, non-positive radii or masses, histories
+// naming missing grains) is refused with a StateFileError.
 nlohmann::json load_state(World& w, const std::string& path);
+// The same from the file's bytes; `origin` names it in messages (the fuzz target uses it).
+nlohmann::json load_state_bytes(World& w, const std::string& bytes, const std::string& origin);
 // Reads only the header (for cache checks and `bed.json`).
 nlohmann::json read_state_header(const std::string& path);
 

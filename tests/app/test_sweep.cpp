@@ -287,30 +287,58 @@ TEST(Sweep, KilledHalfwayAndRestartedRunsOnlyWhatWasMissing) {
   EXPECT_EQ(slurp(d / "points.csv"), slurp(reference / "points.csv"));
 }
 
-TEST(Sweep, CtrlCStopsLaunchingAndWaitsForTheRunningRuns) {
+// Ctrl-C: no new runs, the running ones are stopped at once and keep a checkpoint; the finished
+// rows stay; the same command continues the stopped runs (run --resume) to the results of the
+// sweep never interrupted.
+TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
+  const fs::path& reference = local_small();  // the uninterrupted sweep (its beds cached first)
   const fs::path d = tmpdir("interrupted");
   const std::string file = sweep_file("small", kSmall).string();
   const std::string log = (d.parent_path() / "interrupted.log").string();
   const pid_t pid = spawn({"sweep", file, "--jobs", "2", "--out", d.string(), "--cache", cache()}, log);
+  // two runs started (their stderr.txt exists), and had a second to get into their drive
   const auto t0 = std::chrono::steady_clock::now();
-  while (slurp(log).find("outputs in") == std::string::npos &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+  auto started = [&] {
+    int n = 0;
+    if (fs::exists(d / "runs"))
+      for (const auto& e : fs::directory_iterator(d / "runs")) n += fs::exists(e.path() / "stderr.txt");
+    return n;
+  };
+  while (started() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // two runs started
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const auto t_int = std::chrono::steady_clock::now();
   kill(pid, SIGINT);
   EXPECT_EQ(wait_exit(pid), 130) << slurp(log);
+  // stopped, not waited for (a run of this sweep takes several seconds)
+  EXPECT_LT(std::chrono::steady_clock::now() - t_int, std::chrono::seconds(20));
   EXPECT_NE(slurp(log).find("interrupted: no new runs"), std::string::npos) << slurp(log);
-  // the runs that were going finished (they were waited for); the others were never started
+  EXPECT_FALSE(any_process_mentions(d.string()));
   const auto rows = read_csv(d / "results.csv");
   ASSERT_EQ(rows.size(), 4u);
-  int ok = 0;
+  int checkpoints = 0;
   for (const auto& r : rows) {
     EXPECT_TRUE(r.at("status") == "ok" || r.at("status") == "pending") << r.at("status") << " " << r.at("error");
-    ok += r.at("status") == "ok";
     EXPECT_EQ(fs::exists(d / "runs" / r.at("id") / "summary.json"), r.at("status") == "ok");
+    checkpoints += fs::exists(d / "runs" / r.at("id") / "checkpoint.state");
   }
-  EXPECT_GE(ok, 1);
-  EXPECT_LE(ok, 2);
+  EXPECT_GE(checkpoints, 1) << slurp(log);
+  if (checkpoints) {
+    EXPECT_NE(slurp(log).find("checkpoint kept"), std::string::npos) << slurp(log);
+  }
+  // the same command: the stopped runs continue from their checkpoints
+  const Result again = sh("sweep " + file + " --jobs 2 --out " + d.string() + " --cache " + cache());
+  ASSERT_EQ(again.code, 0) << again.out;
+  if (checkpoints) {
+    EXPECT_NE(again.out.find("continuing the stopped run from its checkpoint"), std::string::npos) << again.out;
+  }
+  for (const auto& r : read_csv(d / "results.csv")) {
+    EXPECT_EQ(r.at("status"), "ok") << r.at("error");
+    EXPECT_FALSE(fs::exists(d / "runs" / r.at("id") / "checkpoint.state"));
+  }
+  // the same results as the uninterrupted sweep (a resumed run is bitwise the run never stopped)
+  EXPECT_EQ(without_wall(read_csv(d / "results.csv")), without_wall(read_csv(reference / "results.csv")));
+  EXPECT_EQ(slurp(d / "points.csv"), slurp(reference / "points.csv"));
 }
 
 TEST(Sweep, HelpForSweepCollectFigure) {

@@ -422,7 +422,7 @@ TEST(SceneLoad, MissingFile) {
     FAIL() << "no SceneError";
   } catch (const SceneError& e) {
     EXPECT_EQ(e.file, path);
-    EXPECT_EQ(std::string(e.what()), path + ": cannot open scene file");
+    EXPECT_EQ(std::string(e.what()), path + ": cannot open scene file: No such file or directory");
   }
 }
 

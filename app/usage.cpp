@@ -1,0 +1,37 @@
+#include "app/usage.h"
+
+#include <algorithm>
+#include <vector>
+
+namespace ss::app {
+
+namespace {
+size_t distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    prev.swap(cur);
+  }
+  return prev[b.size()];
+}
+}  // namespace
+
+std::string unknown_command_message(const CLI::App& app, const std::string& word) {
+  std::vector<std::string> names;
+  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(c->get_name());
+  if (names.empty() || std::find(names.begin(), names.end(), word) != names.end()) return {};
+  std::string best;
+  size_t best_d = 3;  // at most two edits away
+  for (const auto& n : names)
+    if (size_t d = distance(word, n); d < best_d) best = n, best_d = d;
+  std::string msg = "unknown command \"" + word + "\"";
+  if (!best.empty()) msg += " (did you mean " + best + "?)";
+  msg += "; the commands are";
+  for (size_t i = 0; i < names.size(); ++i) msg += (i ? ", " : " ") + names[i];
+  return msg + " (sandslider --help)";
+}
+
+}  // namespace ss::app
