@@ -81,7 +81,7 @@ struct Reader {
     if (n != expect) fail("array length " + std::to_string(n) + " where " + std::to_string(expect) + " was expected");
     if (n > (buf.size() - pos) / sizeof(T)) fail("unexpected end of data (array of " + std::to_string(n) + ")");
     std::vector<T> v(n);
-    std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
+    if (n) std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));  // (v.data() may be null when n = 0)
     pos += n * sizeof(T);
     return v;
   }

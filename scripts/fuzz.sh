@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of the three readers of user files (scene parser, state reader
+# for beds and checkpoints, recording reader; tests/fuzz/) with clang, ASan and UBSan in
+# build-fuzz/, and fuzzes each for SECONDS (default 25). New inputs go to build-fuzz/corpus/<t>/,
+# a crash to build-fuzz/crash-<t>-*: make it a regression test by copying it into
+# tests/fuzz/regressions/<t>/ (test_fuzz_regressions runs those in the ordinary suite).
+# Without clang the step is skipped with a message (scripts/install-deps.sh installs clang).
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECS=${1:-25}
+shift || true
+TARGETS=("$@")
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(scene state recording)
+if ! command -v clang++ >/dev/null 2>&1 || ! command -v clang >/dev/null 2>&1; then
+  echo "fuzz: clang/clang++ not found: skipping the fuzzing step (scripts/install-deps.sh installs clang)" >&2
+  exit 0
+fi
+cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DSANDSLIDER_FUZZ=ON -DSANDSLIDER_TESTS=OFF >/dev/null
+cmake --build build-fuzz -j"$(nproc)" --target "${TARGETS[@]/#/fuzz_}"
+for t in "${TARGETS[@]}"; do
+  mkdir -p "build-fuzz/corpus/$t"
+  echo "fuzz: $t for $SECS s" >&2
+  "./build-fuzz/tests/fuzz/fuzz_$t" -max_total_time="$SECS" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    -artifact_prefix="build-fuzz/crash-$t-" "build-fuzz/corpus/$t" "tests/fuzz/corpus/$t" "tests/fuzz/regressions/$t" \
+    2> "build-fuzz/fuzz-$t.log" || { tail -60 "build-fuzz/fuzz-$t.log" >&2; echo "fuzz: $t FAILED (log: build-fuzz/fuzz-$t.log)" >&2; exit 1; }
+  grep -E "^stat::number_of_executed_units|^stat::new_units_added" "build-fuzz/fuzz-$t.log" | tr '\n' ' ' >&2
+  echo >&2
+done

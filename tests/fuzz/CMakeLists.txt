@@ -1,0 +1,8 @@
+# libFuzzer targets for the readers of user files (fuzz_targets.h). Configured only with
+# -DSANDSLIDER_FUZZ=ON and clang; scripts/fuzz.sh builds and runs them.
+foreach(t scene state recording)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_${t} PRIVATE ZLIB::ZLIB)
+  sandslider_link_physics_whole(fuzz_${t})
+endforeach()
