@@ -7,7 +7,7 @@
 // sandslider bench render [--grains N] [--size WxH] [--frames F] [--gl osmesa|egl] [--no-run]
 // The renderer's frame time (bench/bench_render.h), PNG included, and what rendering costs a
 // run: the same short run without and with frames (run_cost below). Last stdout line:
-//   ms_per_frame=M target_ms=100
+//   ms_per_frame=M cpu_ms_per_frame=C serial_ms_per_frame=S load_average=A target_ms=100
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -283,7 +283,8 @@ void add_bench_command(CLI::App& app) {
       "render",
       "Frame time of the renderer on a synthetic view of N grains with force chains, PNG written each frame, and the "
       "cost of rendering to a short run (the same run without and with frames); last stdout line: ms_per_frame=M "
-      "target_ms=100");
+      "(pipelined: PNG written on a thread while the next frame renders) cpu_ms_per_frame=C serial_ms_per_frame=S "
+      "load_average=A target_ms=100");
   rc->add_option("--grains,-n", r->grains, "grains in the view")->capture_default_str();
   rc->add_option("--size", r->size, "image size WIDTHxHEIGHT in pixels")->capture_default_str();
   rc->add_option("--frames,-f", r->frames, "timed frames (after one warm-up frame)")->capture_default_str();

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -113,7 +114,60 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
     std::snprintf(line, sizeof line, "median cpu: render+readback %.1f ms  png %.1f ms (process CPU time, all threads)\n",
                   median(render_cpu), median(png_cpu));
     out << line;
-    std::snprintf(line, sizeof line, "ms_per_frame=%.2f target_ms=100\n", mr + mb + mp);
+    const double serial_ms = mr + mb + mp, serial_cpu = median(render_cpu) + median(png_cpu);
+    std::snprintf(line, sizeof line, "serial (render, then PNG, one after the other): %.1f ms wall, %.1f ms cpu per frame\n",
+                  serial_ms, serial_cpu);
+    out << line;
+
+    // PNG variants on the last frame: encoding alone (no file), process CPU, best of 3.
+    struct Variant {
+      const char* name;
+      int threads;
+      bool libdeflate, rle;
+    };
+    for (const Variant& v : {Variant{"zlib level 1, strips in parallel (write_png's default)", 0, false, false},
+                             Variant{"zlib level 1, one thread", 1, false, false},
+                             Variant{"libdeflate level 2, one thread (AsyncPngWriter's default)", 1, true, false},
+                             Variant{"zlib level 1 Z_RLE, strips in parallel", 0, false, true}}) {
+      PngWriteOptions po;
+      po.threads = v.threads;
+      po.libdeflate = v.libdeflate;
+      po.rle = v.rle;
+      std::vector<uint8_t> bytes;
+      double best = 1e300;
+      for (int rep = 0; rep < 3; ++rep) {
+        const double c0 = process_cpu_ms();
+        encode_png(img, po, bytes);
+        best = std::min(best, process_cpu_ms() - c0);
+      }
+      std::snprintf(line, sizeof line, "png encode only, %s: %.1f ms cpu, %zu bytes\n", v.name, best, bytes.size());
+      out << line;
+    }
+
+    // Pipelined, as a recorder would: the PNG of frame k is encoded and written (atomically, with
+    // fsync) on a writer thread while frame k+1 renders. Wall and process CPU over all frames.
+    double piped_ms = 0, piped_cpu = 0;
+    {
+      AsyncPngWriter writer;
+      Image buf;
+      const auto w0 = clk::now();
+      const double c0 = process_cpu_ms();
+      for (int f = 0; f < frames; ++f) {
+        s.time_s = 0.01 * f;
+        r.render_into(buf, s, o, nullptr, nullptr, &L, &t);
+        writer.submit((dir / ("piped_" + std::to_string(f) + ".png")).string(), buf);
+      }
+      writer.finish();
+      piped_ms = ms(w0, clk::now()) / frames;
+      piped_cpu = (process_cpu_ms() - c0) / frames;
+      if (writer.frames_written() != static_cast<size_t>(frames)) throw std::runtime_error("pipelined frames missing");
+    }
+    std::snprintf(line, sizeof line,
+                  "pipelined (PNG of frame k written on a thread while frame k+1 renders): %.1f ms wall, %.1f ms cpu per frame\n",
+                  piped_ms, piped_cpu);
+    out << line;
+    std::snprintf(line, sizeof line, "ms_per_frame=%.2f cpu_ms_per_frame=%.1f serial_ms_per_frame=%.2f load_average=%s target_ms=100\n",
+                  piped_ms, piped_cpu, serial_ms, load_average().c_str());
     out << line;
     fs::remove_all(dir);
     return 0;

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <csetjmp>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -62,13 +63,14 @@ namespace {
 
 // The libpng calls live in functions whose only locals are plain values, so that longjmp from
 // libpng's error handler skips no destructor (and -Wclobbered has nothing to warn about).
-bool encode_core(png_structp png, png_infop info, const Image* img, bool opaque, int level,
+bool encode_core(png_structp png, png_infop info, const Image* img, bool opaque, int level, int strategy,
                  std::vector<uint8_t>* out, std::vector<png_text>* texts, std::vector<uint8_t>* row) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_set_write_fn(png, out, png_mem_write, png_mem_flush);
   png_set_IHDR(png, info, img->width, img->height, 8, opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, level);
+  png_set_compression_strategy(png, strategy);
   // No filter at fast levels: our frames are flat colours, which deflate matches better
   // unfiltered; the adaptive choice over all five filters costs about twice the time.
   png_set_filter(png, PNG_FILTER_TYPE_BASE, level <= 3 ? PNG_FILTER_NONE : PNG_ALL_FILTERS);
@@ -123,6 +125,50 @@ struct ZlibApi {
   }
 };
 
+// libdeflate (libdeflate.so.0, Debian's libdeflate0), taken the same way when it is installed:
+// one-shot whole-buffer compression, about 20 % less CPU than zlib level 1 at the same size on our
+// frames (its level 2 against zlib's 1; docs/rendering.md, "Speed"), but one thread only (its streams cannot be joined
+// as the strips below are). Used for single-threaded encodes; absent, zlib is used.
+struct LibdeflateApi {
+  void* (*alloc)(int) = nullptr;
+  size_t (*zlib_compress)(void*, const void*, size_t, void*, size_t) = nullptr;
+  size_t (*zlib_bound)(void*, size_t) = nullptr;
+  void (*free)(void*) = nullptr;
+  bool ok = false;
+  static const LibdeflateApi& get() {
+    static const LibdeflateApi api = [] {
+      LibdeflateApi a;
+      if (std::getenv("SANDSLIDER_NO_LIBDEFLATE")) return a;  // A/B and tests of the zlib path
+      void* h = dlopen("libdeflate.so.0", RTLD_NOW | RTLD_LOCAL);
+      if (!h) return a;
+      a.alloc = reinterpret_cast<decltype(a.alloc)>(dlsym(h, "libdeflate_alloc_compressor"));
+      a.zlib_compress = reinterpret_cast<decltype(a.zlib_compress)>(dlsym(h, "libdeflate_zlib_compress"));
+      a.zlib_bound = reinterpret_cast<decltype(a.zlib_bound)>(dlsym(h, "libdeflate_zlib_compress_bound"));
+      a.free = reinterpret_cast<decltype(a.free)>(dlsym(h, "libdeflate_free_compressor"));
+      a.ok = a.alloc && a.zlib_compress && a.zlib_bound && a.free;
+      return a;
+    }();
+    return api;
+  }
+};
+
+// One compressor per thread and level, kept (allocating one touches fresh memory).
+struct LibdeflateCompressor {
+  void* c = nullptr;
+  int level = -1;
+  ~LibdeflateCompressor() {
+    if (c) LibdeflateApi::get().free(c);
+  }
+  void* get(int lv) {
+    const LibdeflateApi& ld = LibdeflateApi::get();
+    if (c && level == lv) return c;
+    if (c) ld.free(c);
+    c = ld.alloc(lv);
+    level = c ? lv : -1;
+    return c;
+  }
+};
+
 struct Strip {
   const uint8_t* in = nullptr;
   size_t n = 0;
@@ -132,9 +178,9 @@ struct Strip {
   bool ok = false;
 };
 
-void deflate_strip(const ZlibApi& z, int level, Strip& s) {
+void deflate_strip(const ZlibApi& z, int level, int strategy, Strip& s) {
   z_stream st{};
-  if (z.init2(&st, level, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY, ZLIB_VERSION, static_cast<int>(sizeof(z_stream))) != Z_OK) return;
+  if (z.init2(&st, level, Z_DEFLATED, -15, 8, strategy, ZLIB_VERSION, static_cast<int>(sizeof(z_stream))) != Z_OK) return;
   s.out.resize(z.bound(&st, static_cast<uLong>(s.n)) + 64);
   st.next_in = const_cast<Bytef*>(s.in);
   st.avail_in = static_cast<uInt>(s.n);
@@ -192,6 +238,7 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
   threads = std::min(threads, std::max(1, img.height / 16));
   const ZlibApi& z = ZlibApi::get();
   const int level = std::clamp(opt.zlib_level, 0, 9);
+  const int strategy = opt.rle ? Z_RLE : Z_DEFAULT_STRATEGY;
 
   PngErr err;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
@@ -202,7 +249,9 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
     throw ImageIoError("cannot encode PNG: png_create_info_struct failed");
   }
   bool ok;
-  if (threads > 1 && z.ok) {
+  const LibdeflateApi& ld = LibdeflateApi::get();
+  const bool use_libdeflate = threads == 1 && opt.libdeflate && !opt.rle && level >= 1 && ld.ok;
+  if ((threads > 1 && z.ok) || use_libdeflate) {
     // Filter type 0 (none) on every row: the frames are flat colours, which deflate matches
     // better unfiltered (3.3 MB against 4.1 MB with SUB for the 20 000-grain bench frame).
     const int bpp = opaque ? 3 : 4;
@@ -221,6 +270,25 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
         std::memcpy(d, src, static_cast<size_t>(img.width) * 4);
       }
     }
+    if (use_libdeflate) {
+      thread_local LibdeflateCompressor comp;
+      thread_local std::vector<uint8_t> zbuf;
+      void* c = comp.get(std::min(level + 1, 12));
+      size_t n = 0;
+      if (c) {
+        zbuf.resize(ld.zlib_bound(c, raw.size()));
+        n = ld.zlib_compress(c, raw.data(), raw.size(), zbuf.data(), zbuf.size());
+      }
+      if (n == 0) {
+        png_destroy_write_struct(&png, &info);
+        throw ImageIoError("cannot encode PNG: libdeflate failed");
+      }
+      zbuf.resize(n);
+      ok = write_chunks_core(png, info, &img, opaque, &out, &texts, &zbuf);
+      png_destroy_write_struct(&png, &info);
+      if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
+      return;
+    }
     thread_local std::vector<Strip> strips;
     strips.resize(threads);
     for (int k = 0; k < threads; ++k) {
@@ -231,8 +299,8 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
       strips[k].ok = false;
     }
     std::vector<std::thread> pool;
-    for (int k = 1; k < threads; ++k) pool.emplace_back(deflate_strip, std::cref(z), level, std::ref(strips[k]));
-    deflate_strip(z, level, strips[0]);
+    for (int k = 1; k < threads; ++k) pool.emplace_back(deflate_strip, std::cref(z), level, strategy, std::ref(strips[k]));
+    deflate_strip(z, level, strategy, strips[0]);
     for (auto& t : pool) t.join();
     thread_local std::vector<uint8_t> idat;
     idat.clear();
@@ -253,7 +321,7 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
     ok = write_chunks_core(png, info, &img, opaque, &out, &texts, &idat);
   } else {
     std::vector<uint8_t> row(opaque ? static_cast<size_t>(img.width) * 3 : 0);
-    ok = encode_core(png, info, &img, opaque, level, &out, &texts, &row);
+    ok = encode_core(png, info, &img, opaque, level, strategy, &out, &texts, &row);
   }
   png_destroy_write_struct(&png, &info);
   if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
@@ -310,6 +378,80 @@ void write_png(const std::string& path, const Image& img, const PngWriteOptions&
     (void)::fsync(dfd);
     ::close(dfd);
   }
+}
+
+namespace {
+PngWriteOptions one_thread() {
+  PngWriteOptions o;
+  o.threads = 1;
+  return o;
+}
+}  // namespace
+
+AsyncPngWriter::AsyncPngWriter() : AsyncPngWriter(one_thread()) {}
+AsyncPngWriter::AsyncPngWriter(const PngWriteOptions& opt) : opt_(opt), thread_([this] { loop(); }) {}
+
+AsyncPngWriter::~AsyncPngWriter() {
+  {
+    std::unique_lock<std::mutex> lk(mu_);
+    cv_.wait(lk, [&] { return !has_job_ && !busy_; });
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void AsyncPngWriter::loop() {
+  std::unique_lock<std::mutex> lk(mu_);
+  for (;;) {
+    cv_.wait(lk, [&] { return has_job_ || stop_; });
+    if (!has_job_) return;  // stop_ and nothing left
+    has_job_ = false;
+    busy_ = true;
+    lk.unlock();
+    std::exception_ptr e;
+    try {
+      write_png(job_path_, job_, opt_);
+    } catch (...) {
+      e = std::current_exception();
+    }
+    lk.lock();
+    busy_ = false;
+    if (e) {
+      if (!error_) error_ = e;
+    } else {
+      ++written_;
+    }
+    cv_.notify_all();
+  }
+}
+
+void AsyncPngWriter::throw_pending_error() {
+  if (!error_) return;
+  std::exception_ptr e = error_;
+  error_ = nullptr;
+  std::rethrow_exception(e);
+}
+
+void AsyncPngWriter::submit(const std::string& path, Image& img) {
+  std::unique_lock<std::mutex> lk(mu_);
+  cv_.wait(lk, [&] { return !has_job_ && !busy_; });
+  std::swap(job_, img);
+  job_path_ = path;
+  has_job_ = true;
+  cv_.notify_all();
+  throw_pending_error();  // an earlier frame's failure; this frame is queued all the same
+}
+
+void AsyncPngWriter::finish() {
+  std::unique_lock<std::mutex> lk(mu_);
+  cv_.wait(lk, [&] { return !has_job_ && !busy_; });
+  throw_pending_error();
+}
+
+size_t AsyncPngWriter::frames_written() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return written_;
 }
 
 namespace {

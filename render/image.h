@@ -1,9 +1,13 @@
 // An 8-bit RGBA image (rows top-down) with PNG text metadata; PNG writing and reading via libpng.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -46,8 +50,17 @@ struct PngWriteOptions {
   bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster)
   // Deflate in this many threads (strips of rows, each its own deflate stream ended by a sync
   // flush, joined into one zlib stream as pigz does; libpng writes the chunks). 0 = the number of
-  // cores (at most 4); 1 = libpng's own single-threaded deflate.
+  // cores (at most 4); 1 = one thread: libdeflate when it is installed (see below), else
+  // libpng's own deflate.
   int threads = 0;
+  // One-thread encodes with zlib_level >= 1 and no rle go through libdeflate (libdeflate.so.0,
+  // loaded with dlopen) at level zlib_level + 1 when it is installed: at level 2 it gives zlib
+  // level 1's size on our frames for ~20 % less CPU (docs/rendering.md, "Speed"). false: zlib.
+  bool libdeflate = true;
+  // Deflate strategy. false: zlib's default (string matching). true: Z_RLE (runs of one byte
+  // only): on the 20 000-grain bench frame about 30 % less deflate time for 50 % larger files
+  // (docs/rendering.md, "Speed"), but no faster on real frames, whose files it doubles. zlib only.
+  bool rle = false;
 };
 
 // Encodes the image (and its text chunks) to PNG bytes in memory. The second form reuses out's
@@ -60,6 +73,41 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
 // memory is expensive to touch, see OffscreenContext::read_rgba). On failure PATH is untouched, PATH.tmp is removed, and ImageIoError says
 // "cannot write PNG 'PATH': <what> (<strerror>)".
 void write_png(const std::string& path, const Image& img, const PngWriteOptions& opt = {});
+
+// Writes PNG files (write_png: atomic, fsynced) on a thread of its own, so that encoding and
+// writing frame k overlap rendering frame k+1. One frame at most waits in it: submit() swaps the
+// caller's image with the buffer of a frame already written (so the caller renders the next
+// frame into memory that is already allocated; no copy), after waiting while the frame before is
+// still being written. A failed write is reported, as the ImageIoError that write_png threw, by
+// the next submit() or by finish(); a frame submitted after a failure is still written.
+// Files are complete or absent (write_png's atomicity); finish() returns when all are on disk.
+class AsyncPngWriter {
+ public:
+  AsyncPngWriter();  // encodes in one thread (libdeflate if installed): the overlap is the parallelism
+  explicit AsyncPngWriter(const PngWriteOptions& opt);
+  ~AsyncPngWriter();  // waits for the pending frame; an error not reported by then is dropped
+  AsyncPngWriter(const AsyncPngWriter&) = delete;
+  AsyncPngWriter& operator=(const AsyncPngWriter&) = delete;
+
+  // Queues img for PATH; img gets back an earlier buffer (its pixels are undefined).
+  void submit(const std::string& path, Image& img);
+  // Waits until every submitted frame is written; throws the first unreported error.
+  void finish();
+  size_t frames_written() const;
+
+ private:
+  void loop();
+  void throw_pending_error();  // with mu_ held
+  PngWriteOptions opt_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  Image job_;           // the frame being written (or the last one written)
+  std::string job_path_;
+  bool has_job_ = false, busy_ = false, stop_ = false;
+  size_t written_ = 0;
+  std::exception_ptr error_;
+  std::thread thread_;
+};
 
 // Reads any PNG into RGBA8 with its tEXt/zTXt/iTXt chunks. Throws ImageIoError.
 Image read_png(const std::string& path);

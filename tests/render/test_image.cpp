@@ -27,8 +27,15 @@ Image pattern(int w, int h, bool alpha) {
 }  // namespace
 
 TEST(Png, RoundTripWithTextChunks) {
-  for (int threads : {1, 2, 3})
+  struct Coder {
+    int threads;
+    bool libdeflate, rle;
+  };
+  // 1 thread: libdeflate (if installed) or libpng's deflate; 2, 3: zlib strips deflated in parallel
+  for (const Coder c : {Coder{1, true, false}, Coder{1, false, false}, Coder{1, false, true}, Coder{2, true, false},
+                        Coder{3, true, false}, Coder{2, true, true}})
   for (bool alpha : {false, true}) {
+    SCOPED_TRACE("threads " + std::to_string(c.threads) + (c.libdeflate ? " libdeflate" : "") + (c.rle ? " rle" : ""));
     Image img = pattern(37, 53, alpha);  // odd width: no row padding assumptions
     img.set_text("scene", "unit test");
     img.set_text("time_s", "0.125");
@@ -36,7 +43,9 @@ TEST(Png, RoundTripWithTextChunks) {
     img.set_text("version", SANDSLIDER_VERSION);
     const fs::path p = temp_dir() / (alpha ? "rgba.png" : "rgb.png");
     PngWriteOptions o;
-    o.threads = threads;  // 1: libpng's deflate; 2, 3: strips deflated in parallel
+    o.threads = c.threads;
+    o.libdeflate = c.libdeflate;
+    o.rle = c.rle;
     write_png(p.string(), img, o);
     EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
     Image back = read_png(p.string());
@@ -48,6 +57,53 @@ TEST(Png, RoundTripWithTextChunks) {
     EXPECT_EQ(back.text_value("x_mm"), "12.5");
     EXPECT_EQ(back.text_value("version"), SANDSLIDER_VERSION);
   }
+}
+
+// The writer thread: every frame lands complete under its name, the caller gets a buffer back
+// for the next frame, and a failed write is thrown by the next submit (or by finish) without
+// losing the frames after it.
+TEST(Png, AsyncWriterWritesEveryFrameAndReportsErrors) {
+  const fs::path dir = temp_dir() / "async";
+  fs::create_directories(dir);
+  std::vector<Image> sent;
+  {
+    AsyncPngWriter w;
+    Image buf;
+    for (int f = 0; f < 5; ++f) {
+      Image img = pattern(64 + f, 48, false);
+      img.set_text("frame", std::to_string(f));
+      sent.push_back(img);
+      buf = img;
+      w.submit((dir / ("f" + std::to_string(f) + ".png")).string(), buf);
+      EXPECT_TRUE(buf.rgba.empty() || f > 0);  // an earlier frame's buffer, or empty at first
+    }
+    w.finish();
+    EXPECT_EQ(w.frames_written(), 5u);
+  }
+  for (int f = 0; f < 5; ++f) {
+    const fs::path p = dir / ("f" + std::to_string(f) + ".png");
+    EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+    const Image back = read_png(p.string());
+    EXPECT_EQ(back.width, 64 + f);
+    EXPECT_EQ(back.rgba, sent[f].rgba);
+    EXPECT_EQ(back.text_value("frame"), std::to_string(f));
+  }
+
+  AsyncPngWriter w;
+  Image a = pattern(8, 8, false);
+  w.submit("/nonexistent_dir_for_sandslider/a.png", a);
+  Image b = pattern(8, 8, false);
+  std::string msg;
+  try {
+    w.submit((dir / "after.png").string(), b);  // queued, then the earlier failure is thrown
+    w.finish();                                  // (or here, if the first write was still running)
+  } catch (const ImageIoError& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("/nonexistent_dir_for_sandslider/a.png"), std::string::npos) << msg;
+  EXPECT_NO_THROW(w.finish());  // reported once
+  EXPECT_TRUE(fs::exists(dir / "after.png"));
+  EXPECT_EQ(w.frames_written(), 1u);
 }
 
 TEST(Png, NonexistentDirectoryGivesClearError) {
