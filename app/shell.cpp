@@ -265,9 +265,9 @@ struct Shell::Impl {
   std::string dead_reason;
   uint64_t drive_k = 0, drive_steps = 0;
   nlohmann::json summary;
-  // Slider::load does not bring back the slider's contact list (it is made by its force loop):
-  // right after a checkpoint load the frame has no grain-slider contact until the next step
-  bool slider_contacts_unknown = false;
+  // Checkpoints hold the slider's contact list; only a state saved before they did loads
+  // without it (Slider::contacts_known), until the next step.
+  bool slider_contacts_unknown() const { return ex && !ex->slider().contacts_known(); }
   // a recording
   std::unique_ptr<RecordingReader> rec;
   size_t frame_k = 0;
@@ -348,7 +348,7 @@ struct Shell::Impl {
     ex.reset();
     rec.reset();
     snap.reset();
-    built = dead = finished = slider_contacts_unknown = false;
+    built = dead = finished = false;
     dead_reason.clear();
     drive_k = drive_steps = 0;
     summary = nlohmann::json();
@@ -455,7 +455,6 @@ struct Shell::Impl {
     }
     ex->set_stop_at_step(UINT64_MAX);
     drive_k += w.grains.step - s0;
-    if (w.grains.step != s0) slider_contacts_unknown = false;
     if (!ex->interrupted()) {
       finished = true;
       summary = r.summary;
@@ -884,8 +883,8 @@ struct Shell::Impl {
       const std::string on = other >= 0 ? fmt("grain %d", other) : fmt("slider disk %d", -1 - other);
       rows.push_back(fmt("    %-16s %13.6e %13.6e   (%+.4f, %+.4f)", on.c_str(), c.fn_N, c.ft_N, nx, ny));
     }
-    if (kind == Kind::scene && slider_contacts_unknown && f.has_slider)
-      say("  (grain-slider contacts unknown until the next step after a checkpoint load)");
+    if (kind == Kind::scene && slider_contacts_unknown() && f.has_slider)
+      say("  (grain-slider contacts unknown until the next step: the checkpoint predates their saving)");
     if (rows.empty()) {
       say("  no contact");
       return;
@@ -938,7 +937,7 @@ struct Shell::Impl {
     std::string head = kind == Kind::recording ? fmt("frame %zu", frame_k) : std::string("current state");
     say(head + fmt(": %zu contacts (%zu grain-grain incl. floor, %zu grain-slider) among %zu grains (%zu mobile and active)",
                    f.contacts.size(), gg, gs, f.grain_count(), act) +
-        (kind == Kind::scene && slider_contacts_unknown ? " (grain-slider contacts unknown until the next step)" : ""));
+        (kind == Kind::scene && slider_contacts_unknown() ? " (grain-slider contacts unknown until the next step)" : ""));
     if (fn.empty()) return;
     double mean = 0;
     for (double v : fn) mean += v;
@@ -1187,11 +1186,12 @@ struct Shell::Impl {
     drive_steps = loop.value("started", false) ? loop.value("steps", uint64_t(0)) : track_steps(s, ex->world().dt());
     finished = loop.value("started", false) && drive_k >= drive_steps;
     if (!same_view) reset_view();
-    slider_contacts_unknown = true;
     say(fmt("loaded %s: scene %s, step %llu, ", path.c_str(), scene.name.c_str(),
             static_cast<unsigned long long>(ex->world().grains.step)) +
         state_line());
-    say("(the slider's contacts are known again after the next step: until then forces and pick show none)");
+    if (slider_contacts_unknown())
+      say("(this checkpoint predates saved slider contacts: they are known again after the next step, until then "
+          "forces and pick show none)");
   }
 
   // FNV-1a of the state, field by field (state files hold struct padding, so their bytes may

@@ -281,6 +281,15 @@ void Slider::save(std::string& o) const {
   }
   put<uint64_t>(o, pairs_.size());
   for (const auto& p : pairs_) put(o, p);
+  // The touching pairs of the last force evaluation with their forces (what snapshots, the
+  // shell's forces and pick show). Not needed to continue (forces() remakes it each step); an
+  // older state without this tail loads with an empty list.
+  put<uint64_t>(o, contacts_.size());
+  for (const auto& c : contacts_) {
+    put(o, c.disk);
+    put(o, c.grain);
+    for (double v : {c.fn, c.ft, c.nx, c.ny}) put(o, v);
+  }
 }
 
 void Slider::load(const std::string& in) {
@@ -321,6 +330,20 @@ void Slider::load(const std::string& in) {
   if (np > in.size()) throw std::runtime_error("slider state: bad pair count");
   pairs_.resize(np);
   for (auto& p : pairs_) get(in, pos, p);
+  contacts_.clear();
+  contacts_known_ = pos < in.size();
+  if (contacts_known_) {  // states written before the contact list was saved end here
+    uint64_t nc = 0;
+    get(in, pos, nc);
+    if (nc > np) throw std::runtime_error("slider state: " + std::to_string(nc) + " contacts for " + std::to_string(np) + " pairs");
+    contacts_.resize(nc);
+    for (auto& c : contacts_) {
+      get(in, pos, c.disk);
+      get(in, pos, c.grain);
+      for (double* v : {&c.fn, &c.ft, &c.nx, &c.ny}) get(in, pos, *v);
+      if (c.disk >= n) throw std::runtime_error("slider state: a contact names disk " + std::to_string(c.disk) + " of " + std::to_string(n));
+    }
+  }
   update_disks();
 }
 
@@ -381,6 +404,7 @@ void Slider::forces(World& w, double dt) {
   std::fill(disk_fy.begin(), disk_fy.end(), 0.0);
   std::vector<uint8_t> touched(disks_.size(), 0);
   contacts_.clear();
+  contacts_known_ = true;
   for (auto& p : pairs_) {
     const uint32_t i = p.grain, k = p.disk;
     const double dx = g.x[i] - dwx_[k], dy = g.y[i] - dwy_[k];

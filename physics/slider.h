@@ -83,6 +83,9 @@ class Slider final : public Tool {
     double fn, ft, nx, ny;  // normal from the disk to the grain
   };
   const std::vector<Contact>& contacts() const { return contacts_; }
+  // false after loading a state saved before checkpoints held the contact list (it comes back
+  // with the next force evaluation); true otherwise
+  bool contacts_known() const { return contacts_known_; }
   // slider-grain candidate pairs with their contact histories (energy accounts, tests)
   struct Pair {
     uint32_t disk, grain;
@@ -116,6 +119,7 @@ class Slider final : public Tool {
   // slider-grain pair list (rebuilt when a disk moved more than skin/2, or the world rebuilt)
   std::vector<Pair> pairs_;
   std::vector<Contact> contacts_;
+  bool contacts_known_ = true;
   std::vector<double> ref_x_, ref_y_;
   double skin_ = 0;
   bool pairs_valid_ = false;

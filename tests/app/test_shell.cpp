@@ -220,6 +220,55 @@ TEST(Shell, PickInASceneFindsTheGrainAndItsContactsWithTheSnapshotForces) {
   }
 }
 
+// Checkpoints hold the slider's contact list: right after a load, forces and pick report the
+// grain-slider contacts the saving session had, with the same forces.
+TEST(Shell, ForcesAndPickAfterACheckpointLoadReportTheSliderContacts) {
+  const fs::path d = tmpdir("slider-contacts");
+  const std::string scene = tiny_scene(d);
+  const Result r1 = shell(d, "load " + scene + "\nstep 60\nforces\ncheckpoint save s.state\n", "--strict");
+  ASSERT_EQ(r1.code, 0) << r1.out;
+  const auto before = output_of(r1.out, "forces");
+  ASSERT_FALSE(before.empty()) << r1.out;
+  size_t n_all = 0, n_gg = 0, n_gs = 0;
+  ASSERT_EQ(std::sscanf(before[0].c_str(), "current state: %zu contacts (%zu grain-grain incl. floor, %zu grain-slider)", &n_all,
+                        &n_gg, &n_gs),
+            3)
+      << before[0];
+  ASSERT_GE(n_gs, 1u) << before[0];  // the tiny slider rests on the bed
+
+  // a grain touching the slider, and its contact rows, from the saved state's snapshot
+  const ss::Scene s = ss::load_scene(scene);
+  auto ex = ss::Experiment::resume(s, (d / "out" / "s.state").string());
+  ASSERT_TRUE(ex->slider().contacts_known());
+  const ss::FrameSnapshot f = ss::make_snapshot(ex->world(), &ex->slider());
+  int g = -1;
+  for (const auto& c : f.contacts)
+    if (c.j < 0) { g = c.i; break; }
+  ASSERT_GE(g, 0);
+  char cmd[128];
+  std::snprintf(cmd, sizeof cmd, "pick %.17g %.17g", f.x_m[size_t(g)] * 1e3, f.y_m[size_t(g)] * 1e3);
+
+  const Result r2 = shell(d, std::string("checkpoint load s.state\nforces\n") + cmd + "\n", "--strict");
+  ASSERT_EQ(r2.code, 0) << r2.out;
+  EXPECT_EQ(r2.out.find("unknown"), std::string::npos) << r2.out;
+  EXPECT_EQ(r2.out.find("known again"), std::string::npos) << r2.out;
+  const auto after = output_of(r2.out, "forces");
+  ASSERT_FALSE(after.empty()) << r2.out;
+  EXPECT_EQ(after[0], before[0]);  // same counts, grain-slider ones included
+  EXPECT_EQ(joined(after), joined(before));
+  const std::string text = joined(output_of(r2.out, cmd));
+  size_t slider_rows = 0;
+  for (const auto& c : f.contacts) {
+    if (c.i != g || c.j >= 0) continue;
+    char row[160];
+    std::snprintf(row, sizeof row, "    %-16s %s %s", ("slider disk " + std::to_string(-1 - c.j)).c_str(), e6(c.fn_N).c_str(),
+                  e6(c.ft_N).c_str());
+    EXPECT_NE(text.find(row), std::string::npos) << "missing: " << row << "\n" << text;
+    ++slider_rows;
+  }
+  EXPECT_GE(slider_rows, 1u);
+}
+
 // A recording of two frames made here: three grains in a row touching, a floor grain under the
 // middle one, a slider disk touching the last.
 ss::FrameSnapshot synthetic_frame(double t) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "physics/experiment.h"
@@ -102,6 +103,51 @@ TEST(SliderRun, AtRestWithoutDriveStaysAtRest) {
   EXPECT_LT(std::fabs(sl.theta - th0), 1e-3);
   // the drive spring (v = 0) holds it: a force far below the weight
   EXPECT_LT(std::fabs(sl.pull_force_N), 0.05 * sl.mass() * 9.81);
+}
+
+// The slider's state holds its contact list (what snapshots, forces and pick show right after a
+// checkpoint load); a state in the older layout, without it, loads with the list unknown until
+// the next force evaluation.
+TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
+  ss::Experiment ex(scene({"drive.speed_mm_s=0"}));
+  ex.prepare(bed_opt(), nullptr);
+  ss::Slider& sl = ex.slider();
+  ex.world().run(2000);
+  const std::vector<ss::Slider::Contact> c0 = sl.contacts();
+  ASSERT_FALSE(c0.empty());
+  EXPECT_TRUE(sl.contacts_known());
+  std::string st;
+  sl.save(st);
+  ex.world().run(5);
+  sl.load(st);
+  EXPECT_TRUE(sl.contacts_known());
+  ASSERT_EQ(sl.contacts().size(), c0.size());
+  for (size_t k = 0; k < c0.size(); ++k) {
+    const auto &a = sl.contacts()[k], &b = c0[k];
+    EXPECT_EQ(a.disk, b.disk);
+    EXPECT_EQ(a.grain, b.grain);
+    EXPECT_EQ(a.fn, b.fn);
+    EXPECT_EQ(a.ft, b.ft);
+    EXPECT_EQ(a.nx, b.nx);
+    EXPECT_EQ(a.ny, b.ny);
+  }
+  std::string again;
+  sl.save(again);
+  EXPECT_EQ(again, st);
+  // the layout before: no contact list at the end
+  const size_t tail = sizeof(uint64_t) + c0.size() * (2 * sizeof(uint32_t) + 4 * sizeof(double));
+  ASSERT_GT(st.size(), tail);
+  sl.load(st.substr(0, st.size() - tail));
+  EXPECT_TRUE(sl.contacts().empty());
+  EXPECT_FALSE(sl.contacts_known());
+  ex.world().run(1);
+  EXPECT_TRUE(sl.contacts_known());
+  EXPECT_FALSE(sl.contacts().empty());
+  // a contact naming a disk the slider does not have is refused
+  std::string bad = st;
+  const uint32_t disk = 100000;
+  std::memcpy(&bad[st.size() - c0.size() * (2 * sizeof(uint32_t) + 4 * sizeof(double))], &disk, sizeof disk);
+  EXPECT_THROW(sl.load(bad), std::runtime_error);
 }
 
 TEST(SliderRun, WakeFollowsTheRearCornerWhileItTouches) {
