@@ -150,6 +150,14 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
     {
       AsyncPngWriter writer;
       Image buf;
+      // warm-up: two frames, so both image buffers and the writer thread's own buffers exist
+      // (touching fresh memory costs ~3.5 ms per MB here); the serial figures are medians after
+      // a warm-up frame too
+      for (int f = 0; f < 2; ++f) {
+        r.render_into(buf, s, o, nullptr, nullptr, &L, &t);
+        writer.submit((dir / ("warm_" + std::to_string(f) + ".png")).string(), buf);
+      }
+      writer.finish();
       const auto w0 = clk::now();
       const double c0 = process_cpu_ms();
       for (int f = 0; f < frames; ++f) {
@@ -160,7 +168,7 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
       writer.finish();
       piped_ms = ms(w0, clk::now()) / frames;
       piped_cpu = (process_cpu_ms() - c0) / frames;
-      if (writer.frames_written() != static_cast<size_t>(frames)) throw std::runtime_error("pipelined frames missing");
+      if (writer.frames_written() != static_cast<size_t>(frames) + 2) throw std::runtime_error("pipelined frames missing");
     }
     std::snprintf(line, sizeof line,
                   "pipelined (PNG of frame k written on a thread while frame k+1 renders): %.1f ms wall, %.1f ms cpu per frame\n",
