@@ -211,6 +211,17 @@ void run_render(const RenderArgs& a) {
 
   Renderer renderer;
   Image image;
+  // PNG frames into a folder: written on a thread of their own while the next frame renders
+  // (atomic files; a failed write stops the command at the next frame with its message)
+  std::unique_ptr<AsyncPngWriter> png_writer;
+  if (kind == OutKind::folder) png_writer = std::make_unique<AsyncPngWriter>();
+  auto stop = [&](Exit code, const std::string& message) {
+    if (png_writer) try {
+        png_writer->finish();  // no half-written file left behind by exit
+      } catch (const std::exception&) {
+      }
+    fail(code, message);
+  };
   Progress prog("render", a.quiet);
   std::vector<std::string> lost;
   size_t done = 0;
@@ -240,9 +251,9 @@ void run_render(const RenderArgs& a) {
     try {
       renderer.render_into(image, f, opt, flow.get(), &forces);
     } catch (const BackendUnavailable& e) {
-      fail(kOutput, "--gl " + a.gl + ": " + e.what());
+      stop(kOutput, "--gl " + a.gl + ": " + e.what());
     } catch (const std::exception& e) {
-      fail(kOutput, std::string("render: ") + e.what());
+      stop(kOutput, std::string("render: ") + e.what());
     }
     Image composed;
     Image* out_img = &image;
@@ -250,7 +261,7 @@ void run_render(const RenderArgs& a) {
       try {
         composed = stack_images(image, teaching_plot(traces, x_m * 1e3, x_min_mm, x_max_mm, W, H - scene_h));
       } catch (const std::exception& e) {
-        fail(kOutput, e.what());
+        stop(kOutput, e.what());
       }
       out_img = &composed;
     }
@@ -269,14 +280,23 @@ void run_render(const RenderArgs& a) {
     try {
       if (kind == OutKind::video)
         video->add(img);
+      else if (png_writer)
+        png_writer->submit((fs::path(a.out) / names[i]).string(), img);
       else
-        write_png(kind == OutKind::png ? a.out : (fs::path(a.out) / names[i]).string(), img);
+        write_png(a.out, img);
     } catch (const std::exception& e) {
-      fail(kOutput, e.what());
+      stop(kOutput, e.what());
     }
     ++done;
     prog.update(double(i + 1) / double(sel.frames.size()),
                 "frame " + std::to_string(k) + " (" + std::to_string(i + 1) + " of " + std::to_string(sel.frames.size()) + ")");
+  }
+  if (png_writer) {
+    try {
+      png_writer->finish();
+    } catch (const std::exception& e) {
+      fail(kOutput, e.what());
+    }
   }
   if (video) {
     try {
