@@ -25,7 +25,10 @@ Relative errors are against the rung --ref (default "ref") or, for a rung on ano
 seed rows themselves are given against --ref: that is the spread):
 (x - x_ref) / x_ref for lambda/l and a/l. lambda/l is the analysis' verdict wavelength: null (no regular train) gives no error ("-").
 The seed spread: every row whose lever is "seed" (and the reference) gives the band min..max of
-lambda/l, a/l and periodicity that the other levers are compared with (column `in_spread`).
+lambda/l, a/l and periodicity that the other levers are compared with (column `in_spread`); the
+wide spread adds the rows of lever "perturbed" (--reuse LABEL=DIR:perturbed: the reference
+setting changed by far less than any physical effect, e.g. the slider mass by 0.06 %, i.e. more
+realizations of the same chaotic run; column `in_spread_wide`).
 
 Python 3 stdlib only; the plot is made by gnuplot (pngcairo) when it is on PATH.
 """
@@ -48,18 +51,19 @@ LADDER = [
     ("kn200_s3",  "k_N", ["contact.kn_N_per_m=200", "bed.seed=3"]),
     ("kn1000_s3", "k_N", ["contact.kn_N_per_m=1000", "bed.seed=3"]),
     ("dt_tc10_s3", "dt", ["run.dt_over_tc=0.1", "bed.seed=3"]),
+    ("dt_tc50_s3", "dt", ["run.dt_over_tc=0.02", "bed.seed=3"]),
     # the faithful preset (paper's k_N and h0) over two short stretches: its cost per mm is the
     # difference of the two (the rest phase and the start cancel); not compared for error
     ("faithful_20mm", "cost", ["run.distance_mm=20"], "assets/scenes/faithful.toml"),
     ("faithful_50mm", "cost", ["run.distance_mm=50"], "assets/scenes/faithful.toml"),
 ]
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
-OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3"}
+OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3"}
 
 COLUMNS = ["label", "lever", "set", "wall_s", "cpu_s", "bed_wall_s", "bed_cpu_s", "cpu_per_mm_s",
            "steps", "active_grains_mean", "grain_steps_per_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
            "periodicity", "cycles", "stable", "mean_theta_deg", "mean_heap_grains",
-           "vs", "err_lambda", "err_a", "in_spread", "max_overlap_over_d", "mean_max_overlap_over_d",
+           "vs", "err_lambda", "err_a", "in_spread", "in_spread_wide", "max_overlap_over_d", "mean_max_overlap_over_d",
            "dt_s", "seed", "dir"]
 
 
@@ -158,7 +162,7 @@ def collect(label, lever, sets, d):
         # summary.json: the largest overlap of any step (from the slider's placement on); older
         # binaries lack it, then the largest signals.csv row. The mean is over signals.csv rows.
         "max_overlap_over_d": s.get("max_overlap_over_d", mx), "mean_max_overlap_over_d": mean,
-        "dt_s": s.get("dt_s"), "seed": s.get("seed"), "reason": s.get("reason"),
+        "dt_s": s.get("dt_s"), "seed": s.get("seed"), "reason": s.get("reason"), "distance_mm": dist,
     }
 
 
@@ -170,15 +174,27 @@ def rel(x, r):
 
 def analyse(rows, ref_label):
     ref = next((r for r in rows if r["label"] == ref_label), None)
-    band = [r for r in rows if r["lever"] in ("seed", "reference")]
-
-    def rng(key):
-        v = [r[key] for r in band if r[key] is not None]
+    def rng(levers, key):
+        v = [r[key] for r in rows if r["lever"] in levers and r[key] is not None]
         return (min(v), max(v)) if v else None
-    spread = {k: rng(k) for k in ("lambda_over_l", "a_over_l", "periodicity")}
+    keys = ("lambda_over_l", "a_over_l", "periodicity")
+    spread = {k: rng(("seed", "reference"), k) for k in keys}
+    wide = {k: rng(("seed", "reference", "perturbed"), k) for k in keys}
+
+    def inside(r, sp):
+        ok = []
+        for k in keys:
+            b = sp[k]
+            if b is None:
+                continue
+            if r[k] is None:
+                ok.append(True)  # no lambda (no regular train, as on beds 2 and 4): a and periodicity decide
+            else:
+                ok.append(b[0] <= r[k] <= b[1])
+        return all(ok) if ok else None
     for r in rows:
         if r["lever"] == "cost":  # short stretches timed for their cost only
-            r["err_lambda"] = r["err_a"] = r["in_spread"] = None
+            r["err_lambda"] = r["err_a"] = r["in_spread"] = r["in_spread_wide"] = None
             continue
         # against the reference setting on the same bed: --ref for its seed, a seed row otherwise
         same = [x for x in rows if x["lever"] in ("reference", "seed") and x["seed"] == r["seed"]]
@@ -186,17 +202,9 @@ def analyse(rows, ref_label):
         r["vs"] = base["label"] if base else None
         r["err_lambda"] = rel(r["lambda_over_l"], base["lambda_over_l"]) if base else None
         r["err_a"] = rel(r["a_over_l"], base["a_over_l"]) if base else None
-        ok = []
-        for k in ("lambda_over_l", "a_over_l", "periodicity"):
-            b = spread[k]
-            if b is None:
-                continue
-            if r[k] is None:
-                ok.append(True)  # no lambda (no regular train, as on beds 2 and 4): a and periodicity decide
-            else:
-                ok.append(b[0] <= r[k] <= b[1])
-        r["in_spread"] = all(ok) if ok else None
-    return ref, spread
+        r["in_spread"] = inside(r, spread)
+        r["in_spread_wide"] = inside(r, wide)
+    return ref, spread, wide
 
 
 def write_table(rows, path):
@@ -208,18 +216,33 @@ def write_table(rows, path):
                         for c in COLUMNS])
 
 
-def print_table(rows, spread):
-    cols = ["label", "wall_s", "cpu_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l", "periodicity",
-            "mean_theta_deg", "mean_heap_grains", "vs", "err_lambda", "err_a", "max_overlap_over_d", "in_spread"]
+def print_table(rows, spread, wide):
+    cols = ["label", "wall_s", "cpu_s", "cpu_per_mm_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l", "periodicity",
+            "mean_theta_deg", "mean_heap_grains", "vs", "err_lambda", "err_a", "max_overlap_over_d", "mean_max_overlap_over_d", "in_spread", "in_spread_wide"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for r in rows:
         print("| " + " | ".join(fmt(r.get(c), "%.3g") for c in cols) + " |")
-    print("seed spread (reference + seed rows):",
-          ", ".join("%s %s..%s" % (k, fmt(v[0], "%.3g"), fmt(v[1], "%.3g")) for k, v in spread.items() if v))
+    # short stretches of one scene (lever "cost"): CPU per mm of track from the difference of two
+    # distances (the bed loading, the rest phase and the start cancel)
+    groups = {}
+    for r in rows:
+        if r["lever"] == "cost" and r["cpu_s"] and r.get("distance_mm"):
+            groups.setdefault(r["set"].split(")")[0], []).append(r)
+    for g, rs in groups.items():
+        rs.sort(key=lambda r: r["distance_mm"])
+        if len(rs) >= 2:
+            a, b = rs[0], rs[-1]
+            per = (b["cpu_s"] - a["cpu_s"]) / (b["distance_mm"] - a["distance_mm"])
+            print("%s): CPU per mm of track %.4g s (from %s and %s: (%.1f - %.1f) s / (%.1f - %.1f) mm)"
+                  % (g, per, a["label"], b["label"], b["cpu_s"], a["cpu_s"], b["distance_mm"], a["distance_mm"]))
+    for name, sp in (("seed spread (reference + seed rows)", spread),
+                     ("wide spread (+ perturbed rows)", wide)):
+        print(name + ":", ", ".join("%s %s..%s" % (k, fmt(v[0], "%.3g"), fmt(v[1], "%.3g"))
+                                    for k, v in sp.items() if v))
 
 
-def plot(rows, spread, ref, png):
+def plot(rows, spread, wide, ref, png):
     """Three panels, one point per setting (the seed rows are the grey band): run cost (CPU s if
     this bench timed it, else the wall s of summary.json) against the relative error of lambda/l
     and of a/l, and against the periodicity itself (runs without a lambda sit in a "no lambda"
@@ -228,15 +251,15 @@ def plot(rows, spread, ref, png):
     if not gp:
         print("gnuplot not found: no plot", file=sys.stderr)
         return
-    pts = [r for r in rows if r["lever"] not in ("seed", "cost") and (r["cpu_s"] or r["wall_s"])]
+    pts = [r for r in rows if r["lever"] not in ("seed", "perturbed", "cost") and (r["cpu_s"] or r["wall_s"])]
     if not pts:
         return
     cost = lambda r: r["cpu_s"] if r["cpu_s"] else r["wall_s"]
     costs = [cost(r) for r in pts]
     ylo, yhi = min(costs) / 1.6, max(costs) * 1.6
 
-    def band(key):
-        b = spread.get(key)
+    def band(key, sp=spread):
+        b = sp.get(key)
         if not b or not ref or ref.get(key) is None:
             return None
         if key == "periodicity":
@@ -251,19 +274,21 @@ def plot(rows, spread, ref, png):
     span = max(hi - lo, 10.0)
     xno = hi + 0.35 * span
     lam += [(xno, cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_lambda"] is None]
-    panels.append(("relative error of lambda/l vs the reference (%)", lam, bl,
+    panels.append(("relative error of lambda/l vs the reference (%)", lam, (bl, band("lambda_over_l", wide)),
                    (lo - 0.15 * span, xno + 0.2 * span, xno)))
     am = [(100 * r["err_a"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_a"] is not None]
     ba = band("a_over_l")
-    xs = [p[0] for p in am] + (list(ba) if ba else [0])
+    baw = band("a_over_l", wide)
+    xs = [p[0] for p in am] + (list(ba) if ba else [0]) + (list(baw) if baw else [])
     span = max(max(xs) - min(xs), 10.0)
-    panels.append(("relative error of a/l vs the reference (%)", am, ba,
+    panels.append(("relative error of a/l vs the reference (%)", am, (ba, baw),
                    (min(xs) - 0.15 * span, max(xs) + 0.15 * span, None)))
     pe = [(r["periodicity"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["periodicity"] is not None]
     bp = band("periodicity")
-    xs = [p[0] for p in pe] + (list(bp) if bp else [0]) + [0.3]
+    bpw = band("periodicity", wide)
+    xs = [p[0] for p in pe] + (list(bp) if bp else [0]) + (list(bpw) if bpw else []) + [0.3]
     span = max(max(xs) - min(xs), 0.2)
-    panels.append(("periodicity of the wake (verdict threshold 0.3, dashed)", pe, bp,
+    panels.append(("periodicity of the wake (verdict threshold 0.3, dashed)", pe, (bp, bpw),
                    (min(xs) - 0.15 * span, max(xs) + 0.15 * span, None)))
 
     tmp = png + ".dat"
@@ -272,17 +297,20 @@ def plot(rows, spread, ref, png):
             for x, c, lab, cpu in pl:
                 f.write("%.6g %.6g %s %d\n" % (x, c, lab, 1 if cpu else 0))
             f.write("\n\n")
-    script = ["set terminal pngcairo size 1500,520 font 'Sans,10' noenhanced",
+    script = ["set terminal pngcairo size 1500,600 font 'Sans,10' noenhanced",
               "set output '%s'" % png, "set multiplot layout 1,3 title "
-              "'Speed against error on ripples_small (RS): one run per setting, seed spread = grey band'",
+              "'Speed against error on ripples_small (RS): one run per setting, spread of the reference setting = grey bands'",
               "set logscale y", "set grid", "set ylabel 'cost of the 360 mm run (s)'",
               "set yrange [%g:%g]" % (ylo, yhi),
-              "set ytics (%s)" % ", ".join("%g" % (m * 10 ** e) for e in range(0, 5) for m in (1, 2, 5)), "set key top left box opaque font 'Sans,9'"]
-    for i, (xl, pl, b, (x0, x1, xno)) in enumerate(panels):
+              "set ytics (%s)" % ", ".join("%g" % (m * 10 ** e) for e in range(0, 5) for m in (1, 2, 5)), "set key below horizontal maxrows 2 font 'Sans,9'"]
+    for i, (xl, pl, (b, bw), (x0, x1, xno)) in enumerate(panels):
         script += ["unset object", "unset arrow", "unset label"]
+        if bw and bw != b:  # objects are drawn in number order: the wide band first
+            script.append("set object 1 rect from %g, graph 0 to %g, graph 1 fc rgb '#eeeeee' "
+                          "fs solid 1 noborder behind" % (bw[0], bw[1]))
         if b:
-            script.append("set object 1 rect from %g, graph 0 to %g, graph 1 fc rgb '#dddddd' "
-                          "fs solid 0.7 noborder behind" % (b[0], b[1]))
+            script.append("set object 2 rect from %g, graph 0 to %g, graph 1 fc rgb '#cccccc' "
+                          "fs solid 1 noborder behind" % (b[0], b[1]))
         if xno is not None:
             script.append("set arrow from %g, graph 0 to %g, graph 1 nohead dt 3 lc rgb '#888888'"
                           % ((xno + (x1 - xno) * 0 - 0.12 * (x1 - x0)), (xno - 0.12 * (x1 - x0))))
@@ -297,7 +325,8 @@ def plot(rows, spread, ref, png):
              "'{f}' index {i} using 1:($4==0?$2:1/0) with points pt 6 ps 1.5 lc rgb '#bf3f1f' "
              "title 'wall s (reused run, CPU not timed)', "
              "'{f}' index {i} using 1:2:3 with labels offset 0,1 font 'Sans,9' notitle, "
-             "1/0 with boxes fc rgb '#dddddd' fs solid 0.7 title 'seed-to-seed spread (beds 1-4+)'").format(f=tmp, i=i))
+             "1/0 with boxes fc rgb '#cccccc' fs solid 1 title 'spread over beds (reference setting)', "
+             "1/0 with boxes fc rgb '#eeeeee' fs solid 1 title '... with the perturbed reruns'").format(f=tmp, i=i))
     script.append("unset multiplot")
     subprocess.run([gp], input="\n".join(script).encode(), check=True)
     os.remove(tmp)
@@ -389,14 +418,14 @@ def main():
     if not rows:
         print("no finished runs yet")
         return
-    ref, spread = analyse(rows, a.ref)
+    ref, spread, wide = analyse(rows, a.ref)
     if not ref:
         print("warning: the reference %r has no summary.json yet: no errors" % a.ref, file=sys.stderr)
     os.makedirs(os.path.dirname(os.path.abspath(a.csv)), exist_ok=True)
     write_table(rows, a.csv)
-    print_table(rows, spread)
+    print_table(rows, spread, wide)
     print("table:", a.csv)
-    plot(rows, spread, ref, a.png)
+    plot(rows, spread, wide, ref, a.png)
 
 
 if __name__ == "__main__":
