@@ -70,7 +70,7 @@ def panel(col, ylabel, extra="", key=True):
     return 'set ylabel "%s"\n%s\nplot %s\n' % (ylabel, extra, ", \\\n  ".join(cmds))
 
 
-gp = """set terminal pngcairo size 1000,1100 font ",11"
+gp = """set terminal pngcairo size 1000,1100 font ",11" noenhanced
 set output "%s"
 set multiplot layout 3,1 title "%s"
 set grid
