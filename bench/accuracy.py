@@ -52,13 +52,14 @@ LADDER = [
     ("kn1000_s3", "k_N", ["contact.kn_N_per_m=1000", "bed.seed=3"]),
     ("dt_tc10_s3", "dt", ["run.dt_over_tc=0.1", "bed.seed=3"]),
     ("dt_tc50_s3", "dt", ["run.dt_over_tc=0.02", "bed.seed=3"]),
+    ("v80_s3",    "v",   ["drive.speed_mm_s=80", "bed.seed=3"]),
     # the faithful preset (paper's k_N and h0) over two short stretches: its cost per mm is the
     # difference of the two (the rest phase and the start cancel); not compared for error
     ("faithful_20mm", "cost", ["run.distance_mm=20"], "assets/scenes/faithful.toml"),
     ("faithful_50mm", "cost", ["run.distance_mm=50"], "assets/scenes/faithful.toml"),
 ]
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
-OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3"}
+OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3"}
 
 COLUMNS = ["label", "lever", "set", "wall_s", "cpu_s", "bed_wall_s", "bed_cpu_s", "cpu_per_mm_s",
            "steps", "active_grains_mean", "grain_steps_per_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
@@ -273,9 +274,12 @@ def plot(rows, spread, wide, ref, png):
     lo, hi = min(xs), max(xs)
     span = max(hi - lo, 10.0)
     xno = hi + 0.35 * span
-    lam += [(xno, cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_lambda"] is None]
+    nolam = sorted((r for r in pts if r["err_lambda"] is None), key=cost)
+    # the runs without a lambda in one column, spread a little sideways so that labels do not overlap
+    lam += [(xno + 0.13 * span * (1 if i % 2 else -1), cost(r), r["label"], bool(r["cpu_s"]))
+            for i, r in enumerate(nolam)]
     panels.append(("relative error of lambda/l vs the reference (%)", lam, (bl, band("lambda_over_l", wide)),
-                   (lo - 0.15 * span, xno + 0.2 * span, xno)))
+                   (lo - 0.15 * span, xno + 0.35 * span, xno)))
     am = [(100 * r["err_a"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_a"] is not None]
     ba = band("a_over_l")
     baw = band("a_over_l", wide)
@@ -302,7 +306,7 @@ def plot(rows, spread, wide, ref, png):
               "'Speed against error on ripples_small (RS): one run per setting, spread of the reference setting = grey bands'",
               "set logscale y", "set grid", "set ylabel 'cost of the 360 mm run (s)'",
               "set yrange [%g:%g]" % (ylo, yhi),
-              "set ytics (%s)" % ", ".join("%g" % (m * 10 ** e) for e in range(0, 5) for m in (1, 2, 5)), "set key below horizontal maxrows 2 font 'Sans,9'"]
+              "set ytics (%s)" % ", ".join("%g" % (m * 10 ** e) for e in range(0, 5) for m in (1, 2, 5)), "set key below horizontal maxcols 2 font 'Sans,9'"]
     for i, (xl, pl, (b, bw), (x0, x1, xno)) in enumerate(panels):
         script += ["unset object", "unset arrow", "unset label"]
         if bw and bw != b:  # objects are drawn in number order: the wide band first
@@ -313,7 +317,7 @@ def plot(rows, spread, wide, ref, png):
                           "fs solid 1 noborder behind" % (b[0], b[1]))
         if xno is not None:
             script.append("set arrow from %g, graph 0 to %g, graph 1 nohead dt 3 lc rgb '#888888'"
-                          % ((xno + (x1 - xno) * 0 - 0.12 * (x1 - x0)), (xno - 0.12 * (x1 - x0))))
+                          % ((xno - 0.2 * (x1 - x0)), (xno - 0.2 * (x1 - x0))))
             script.append("set label 'no lambda' at %g, graph 0.04 center" % xno)
         if i == 2:
             script.append("set arrow from 0.3, graph 0 to 0.3, graph 1 nohead dt 2 lc rgb '#444444'")
