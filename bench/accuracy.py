@@ -276,10 +276,10 @@ def plot(rows, spread, wide, ref, png):
     xno = hi + 0.35 * span
     nolam = sorted((r for r in pts if r["err_lambda"] is None), key=cost)
     # the runs without a lambda in one column, spread a little sideways so that labels do not overlap
-    lam += [(xno + 0.13 * span * (1 if i % 2 else -1), cost(r), r["label"], bool(r["cpu_s"]))
+    lam += [(xno + 0.16 * span * ((i % 3) - 1), cost(r), r["label"], bool(r["cpu_s"]))
             for i, r in enumerate(nolam)]
     panels.append(("relative error of lambda/l vs the reference (%)", lam, (bl, band("lambda_over_l", wide)),
-                   (lo - 0.15 * span, xno + 0.35 * span, xno)))
+                   (lo - 0.15 * span, xno + 0.4 * span, xno)))
     am = [(100 * r["err_a"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_a"] is not None]
     ba = band("a_over_l")
     baw = band("a_over_l", wide)
@@ -317,7 +317,7 @@ def plot(rows, spread, wide, ref, png):
                           "fs solid 1 noborder behind" % (b[0], b[1]))
         if xno is not None:
             script.append("set arrow from %g, graph 0 to %g, graph 1 nohead dt 3 lc rgb '#888888'"
-                          % ((xno - 0.2 * (x1 - x0)), (xno - 0.2 * (x1 - x0))))
+                          % ((xno - 0.22 * (x1 - x0)), (xno - 0.22 * (x1 - x0))))
             script.append("set label 'no lambda' at %g, graph 0.04 center" % xno)
         if i == 2:
             script.append("set arrow from 0.3, graph 0 to 0.3, graph 1 nohead dt 2 lc rgb '#444444'")
