@@ -1,8 +1,33 @@
 #!/usr/bin/env bash
-# The whole test suite: installs what is missing (idempotent), builds, runs ctest.
+# The whole test suite (docs/testing.md): installs what is missing (idempotent), builds (Release),
+# runs ctest; then the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (CMake preset
+# "asan", without its slowest whole-run tests, below), and a short fuzzing run of each
+# reader of user files (scripts/fuzz.sh). Each stage prints its wall time.
+# SANDSLIDER_FUZZ_SECONDS (default 10) sets the fuzzing time per reader.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+stage() { printf '\n== test.sh: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
+t0=$(date +%s)
 ./scripts/install-deps.sh
+
+stage "Release build and suite"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
 ctest --test-dir build --output-on-failure -j"$(nproc)"
+t1=$(date +%s)
+
+stage "ASan + UBSan build and suite (preset asan, build-asan/)"
+cmake --preset asan
+cmake --build --preset asan -j"$(nproc)"
+# Not here (the Release suite above runs them): the two whole physics runs of tests/emergent, and
+# the six sweep tests that only launch and stop many runs of the same binary (461 s of the 1716 s
+# of test time measured under the sanitizers on 13 Dec, docs/testing.md).
+ctest --preset asan -j"$(nproc)" -LE emergent -E 'Sweep\.(Killed|CtrlC|Rows|Collect|AFailing|Slurm)'
+t2=$(date +%s)
+
+stage "fuzzing the scene, state and recording readers (build-fuzz/)"
+./scripts/fuzz.sh "${SANDSLIDER_FUZZ_SECONDS:-10}"
+t3=$(date +%s)
+
+printf '\n== test.sh: all passed: Release %d s, sanitizers %d s, fuzzing %d s, total %d s\n' \
+  $((t1 - t0)) $((t2 - t1)) $((t3 - t2)) $((t3 - t0))

@@ -296,7 +296,13 @@ TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
   const std::string file = sweep_file("small", kSmall).string();
   const std::string log = (d.parent_path() / "interrupted.log").string();
   const pid_t pid = spawn({"sweep", file, "--jobs", "2", "--out", d.string(), "--cache", cache()}, log);
-  // two runs started (their stderr.txt exists), and had a second to get into their drive
+  // two runs started (their stderr.txt exists), and had time to get into their drive: half of a
+  // reference run's wall time (at least a second), so that a slower build (the sanitizers') or a
+  // loaded machine still interrupts them mid-run
+  double ref_wall_s = 0;
+  const auto ref_rows = read_csv(reference / "results.csv");
+  for (const auto& r : ref_rows) ref_wall_s += num(r.at("wall_seconds")) / double(ref_rows.size());
+  const auto pause = std::chrono::milliseconds(std::max<long>(1000, std::lround(500.0 * ref_wall_s)));
   const auto t0 = std::chrono::steady_clock::now();
   auto started = [&] {
     int n = 0;
@@ -306,7 +312,7 @@ TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
   };
   while (started() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  std::this_thread::sleep_for(pause);
   const auto t_int = std::chrono::steady_clock::now();
   kill(pid, SIGINT);
   EXPECT_EQ(wait_exit(pid), 130) << slurp(log);
