@@ -53,13 +53,15 @@ LADDER = [
     ("dt_tc10_s3", "dt", ["run.dt_over_tc=0.1", "bed.seed=3"]),
     ("dt_tc50_s3", "dt", ["run.dt_over_tc=0.02", "bed.seed=3"]),
     ("v80_s3",    "v",   ["drive.speed_mm_s=80", "bed.seed=3"]),
+    ("v80_s2",    "v",   ["drive.speed_mm_s=80", "bed.seed=2"]),
+    ("v80_s4",    "v",   ["drive.speed_mm_s=80", "bed.seed=4"]),
     # the faithful preset (paper's k_N and h0) over two short stretches: its cost per mm is the
     # difference of the two (the rest phase and the start cancel); not compared for error
     ("faithful_20mm", "cost", ["run.distance_mm=20"], "assets/scenes/faithful.toml"),
     ("faithful_50mm", "cost", ["run.distance_mm=50"], "assets/scenes/faithful.toml"),
 ]
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
-OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3"}
+OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
 
 COLUMNS = ["label", "lever", "set", "wall_s", "cpu_s", "bed_wall_s", "bed_cpu_s", "cpu_per_mm_s",
            "steps", "active_grains_mean", "grain_steps_per_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
