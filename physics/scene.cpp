@@ -344,7 +344,7 @@ const std::vector<KeyDef>& registry() {
         "during the rest phase)",
         [](Scene& s) -> double& { return s.slider.fixed_depth_m; }),
       F("slider", "start_x_mm", "mm", mm, ge(0),
-        "plate middle at the start (0 = automatic: the rear plate just clear of the window's behind extent)",
+        "plate middle at the start (0 = automatic: the slider's rear end 10 grain diameters from the bed's start)",
         [](Scene& s) -> double& { return s.slider.start_x_m; }),
       B("slider", "lid", "an addition: a lid keeps grains from climbing into the boat",
         [](Scene& s) -> bool& { return s.slider.lid; }),
