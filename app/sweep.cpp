@@ -25,6 +25,7 @@
 #include <toml++/toml.h>
 
 #include "app/common.h"
+#include "app/usage.h"
 #include "physics/bed.h"
 #include "physics/scene.h"
 #include "physics/state_io.h"
@@ -98,18 +99,6 @@ std::string display_value(const std::string& toml_value) {
     }
   }
   return toml_value;
-}
-
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
 }
 
 const std::set<std::string>& scene_keys() {

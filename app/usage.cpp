@@ -5,8 +5,7 @@
 
 namespace ss::app {
 
-namespace {
-size_t distance(const std::string& a, const std::string& b) {
+size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
   for (size_t i = 1; i <= a.size(); ++i) {
@@ -17,7 +16,6 @@ size_t distance(const std::string& a, const std::string& b) {
   }
   return prev[b.size()];
 }
-}  // namespace
 
 std::string unknown_command_message(const CLI::App& app, const std::string& word) {
   std::vector<std::string> names;
@@ -26,7 +24,7 @@ std::string unknown_command_message(const CLI::App& app, const std::string& word
   std::string best;
   size_t best_d = 3;  // at most two edits away
   for (const auto& n : names)
-    if (size_t d = distance(word, n); d < best_d) best = n, best_d = d;
+    if (size_t d = edit_distance(word, n); d < best_d) best = n, best_d = d;
   std::string msg = "unknown command \"" + word + "\"";
   if (!best.empty()) msg += " (did you mean " + best + "?)";
   msg += "; the commands are";
