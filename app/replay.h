@@ -44,7 +44,8 @@ std::unique_ptr<RecordingReader> open_recording(const std::string& path, const c
 Scene recording_scene(const RecordingReader& rec, std::string* warning);
 
 // The coarse-graining grid of the streamlines layer, in the slider frame, as the run's frames use
-// it (app/run_output.cpp FrameWriter): 1.1 view widths wide, from the floor to twice the bed.
+// it (FrameWriter in app/run_output.cpp calls it too): 1.1 view widths wide, from the floor to
+// twice the bed.
 FlowFieldParams frame_flow_params(const Scene& s);
 
 // File names for frames of a recording: frame_NNNNN.png with NNNNN = x / spacing, x the drive's

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "app/common.h"
+#include "app/replay.h"
 #include "physics/coarse_grain.h"
 #include "physics/recording.h"
 #include "physics/snapshot_build.h"
@@ -68,16 +69,7 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   o.camera = Camera::follow(s.output.view_width_m);
   o.backend = parse_backend(s.output.gl);
   o.validate();
-  if (o.layers.count("streamlines")) {
-    FlowFieldParams fp;
-    fp.x_min_m = -0.55 * s.output.view_width_m;
-    fp.x_max_m = 0.55 * s.output.view_width_m;
-    fp.y_min_m = 0.0;
-    fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m;
-    fp.cell_m = 0.5 * s.grains.diameter_m;
-    fp.kernel_width_m = 0.5 * s.grains.diameter_m;
-    impl_->flow = std::make_unique<FlowField>(fp);
-  }
+  if (o.layers.count("streamlines")) impl_->flow = std::make_unique<FlowField>(frame_flow_params(s));
   if (s.output.frames_every_m > 0) make_out_dir(out_ + "/frames");
   if (s.output.recording_every_m > 0) {
     // a resumed run records into a second file: the first one stays as it was written
