@@ -345,8 +345,7 @@ void World::step() {
   // 3. forces
   compute_forces(dt_);
   // 4. half kick
-  if (threads_ > 1) {
-    slice_runs(runs, threads_, run_slices_);
+  if (threads_ > 1) {  // run_slices_: cut from these runs by compute_forces just above
     on_threads(threads_, [&](int t) { kick_runs(g, run_slices_[static_cast<size_t>(t)], h); });
   } else {
     kick_runs(g, runs, h);
