@@ -1,9 +1,13 @@
-// Runs the sandslider binary for the CLI tests: exit code and stdout + stderr together.
+// Runs the sandslider binary for the CLI tests: exit code and stdout + stderr together; and reads
+// a file whole.
 #pragma once
 
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 namespace cli_test {
@@ -21,6 +25,14 @@ inline Result sh(const std::string& args) {
   while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+// The whole file as bytes ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
 }
 
 }  // namespace cli_test

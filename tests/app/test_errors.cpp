@@ -26,17 +26,13 @@
 #include <nlohmann/json.hpp>
 
 #include "physics/recording.h"
+#include "cli_run.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using cli_test::slurp;
 
 void put(const fs::path& p, const std::string& bytes) {
   fs::create_directories(p.parent_path());

@@ -30,12 +30,7 @@ fs::path tmpdir(const std::string& name) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using cli_test::slurp;
 
 // A points.csv as `sweep` writes it: 3 lengths x 5 pressures, 2 push heights x 3 dx, one angle row
 // set per pressure (the columns the figures read, plus a few others).

@@ -20,16 +20,13 @@
 #include <thread>
 #include <vector>
 
+#include "cli_run.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using cli_test::slurp;
 
 fs::path tmpdir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / "sandslider-interrupt" / std::to_string(getpid()) / name;

@@ -11,16 +11,13 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_run.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using cli_test::slurp;
 
 int run_wait(const std::vector<std::string>& args, double kill_after_s = -1, const char* stop_at = nullptr) {
   const pid_t pid = fork();

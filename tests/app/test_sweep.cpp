@@ -57,12 +57,7 @@ int wait_exit(pid_t pid) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using cli_test::slurp;
 
 // ctest runs every test in its own process, two at a time: each process has its own folder
 // (scene, sweep files, bed cache, outputs), so that none removes or rewrites another's files.
