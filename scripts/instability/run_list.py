@@ -40,6 +40,25 @@ def signal_stats(path):
     return out
 
 
+def summary_fields(summ):
+    """The FIELDS of a summary.json as results.csv writes them ("" where missing)."""
+    row = {}
+    for k in FIELDS:
+        v = summ.get(k, "")
+        row[k] = "" if v is None else ("%.4g" % v if isinstance(v, float) else v)
+    return row
+
+
+def append_row(csv_path, row):
+    """One row appended to results.csv, its header first when the file is new."""
+    new_file = not os.path.exists(csv_path)
+    with open(csv_path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["label", "sets", "scene"] + FIELDS + EXTRA)
+        if new_file:
+            w.writeheader()
+        w.writerow(row)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("list")
@@ -62,7 +81,6 @@ def main():
             if line:
                 parts = shlex.split(line)
                 runs.append((parts[0], parts[1:]))
-    new_file = not os.path.exists(a.csv)
     for label, sets in runs:
         if label in done and not a.force:
             print("skip %s (in %s)" % (label, a.csv))
@@ -82,18 +100,11 @@ def main():
                 summ = json.load(f)
         else:
             sys.stderr.write(p.stderr[-2000:])
-        for k in FIELDS:
-            v = summ.get(k, "")
-            row[k] = "" if v is None else ("%.4g" % v if isinstance(v, float) else v)
+        row.update(summary_fields(summ))
         row.update(signal_stats(os.path.join(out, "signals.csv")))
         row["exit"] = p.returncode
         row["elapsed_s"] = "%.0f" % el
-        with open(a.csv, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["label", "sets", "scene"] + FIELDS + EXTRA)
-            if new_file:
-                w.writeheader()
-                new_file = False
-            w.writerow(row)
+        append_row(a.csv, row)
         print("  -> per=%s lam/l=%s a/l=%s cyc=%s rms/fl=%s spat=%s th=%s heap=%s ov=%s %s (%.0f s)" % (
             row["periodicity"], row["lambda_over_l"], row["a_over_l"], row["cycles"], row["rms_over_floor"],
             row["spatula_contact_fraction"], row["mean_theta_deg"], row["mean_heap_grains"],

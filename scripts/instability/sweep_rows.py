@@ -12,7 +12,7 @@ import argparse, csv, json, os, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from run_list import FIELDS, EXTRA, signal_stats  # noqa: E402
+from run_list import append_row, signal_stats, summary_fields  # noqa: E402
 
 SHORT = {"slider.disk_spacing_ratio": "sp", "slider.mass_g": "m", "bed.seed": "s"}
 
@@ -30,7 +30,6 @@ def main():
     if os.path.exists(a.csv):
         with open(a.csv) as f:
             done = {r["label"] for r in csv.DictReader(f)}
-    new_file = not os.path.exists(a.csv)
     n = 0
     for r in man["runs"]:
         run = os.path.join(a.sweep_dir, "runs", r["id"])
@@ -46,18 +45,11 @@ def main():
             continue
         summ = json.load(open(sp))
         row = {"label": label, "sets": " ".join(r["overrides"]), "scene": scene}
-        for k in FIELDS:
-            v = summ.get(k, "")
-            row[k] = "" if v is None else ("%.4g" % v if isinstance(v, float) else v)
+        row.update(summary_fields(summ))
         row.update(signal_stats(os.path.join(run, "signals.csv")))
         row["exit"] = 0
         row["elapsed_s"] = "%.0f" % summ.get("wall_seconds", 0)
-        with open(a.csv, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["label", "sets", "scene"] + FIELDS + EXTRA)
-            if new_file:
-                w.writeheader()
-                new_file = False
-            w.writerow(row)
+        append_row(a.csv, row)
         n += 1
         print("%s: periodicity %s lambda/l %s a/l %s stable %s" % (
             label, row["periodicity"], row["lambda_over_l"], row["a_over_l"], row["stable"]))
