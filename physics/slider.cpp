@@ -292,7 +292,7 @@ void Slider::save(std::string& o) const {
   }
 }
 
-void Slider::load(const std::string& in) {
+void Slider::load(const std::string& in, size_t grains) {
   size_t pos = 0;
   uint32_t magic = 0;
   get(in, pos, magic);
@@ -329,7 +329,14 @@ void Slider::load(const std::string& in) {
   get(in, pos, np);
   if (np > in.size()) throw std::runtime_error("slider state: bad pair count");
   pairs_.resize(np);
-  for (auto& p : pairs_) get(in, pos, p);
+  const size_t ng = grains;
+  for (auto& p : pairs_) {
+    get(in, pos, p);
+    // a damaged file must not index past the grains (forces() reads g.x[p.grain] unchecked)
+    if (p.disk >= n || p.grain >= ng)
+      throw std::runtime_error("slider state: a pair names disk " + std::to_string(p.disk) + " of " + std::to_string(n) +
+                               " and grain " + std::to_string(p.grain) + " of " + std::to_string(ng));
+  }
   contacts_.clear();
   contacts_known_ = pos < in.size();
   if (contacts_known_) {  // states written before the contact list was saved end here
@@ -341,7 +348,9 @@ void Slider::load(const std::string& in) {
       get(in, pos, c.disk);
       get(in, pos, c.grain);
       for (double* v : {&c.fn, &c.ft, &c.nx, &c.ny}) get(in, pos, *v);
-      if (c.disk >= n) throw std::runtime_error("slider state: a contact names disk " + std::to_string(c.disk) + " of " + std::to_string(n));
+      if (c.disk >= n || c.grain >= ng)
+        throw std::runtime_error("slider state: a contact names disk " + std::to_string(c.disk) + " of " + std::to_string(n) +
+                                 " and grain " + std::to_string(c.grain) + " of " + std::to_string(ng));
     }
   }
   update_disks();

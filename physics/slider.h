@@ -45,7 +45,7 @@ class Slider final : public Tool {
   void second_half(World& w, double dt) override;
   void on_rebuild(World& w) override;
   void save(std::string& out) const override;
-  void load(const std::string& in) override;
+  void load(const std::string& in, size_t grains) override;
 
   // --- state (double) ---
   double x = 0, y = 0, theta = 0;      // plate middle and pitch

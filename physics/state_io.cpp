@@ -329,6 +329,7 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
   std::vector<std::string> tool_state;
   std::vector<WallEntry> wall[2];
   bool seen_end = false;
+  std::vector<std::string> seen;
   size_t n = 0;
   while (!seen_end) {
     if (pos + 12 > buf.size())
@@ -350,6 +351,10 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
       throw StateFileError(path + ": corrupted: checksum mismatch in section " + printable(tname) + " at byte " +
                            std::to_string(pos));
     Reader r{payload, 0, path, tname, pos + 12};
+    // a section seen twice could change the grain count the sections before it were checked against
+    if (std::find(seen.begin(), seen.end(), tname) != seen.end())
+      throw StateFileError(path + ": section " + printable(tname) + " appears twice (again at byte " + std::to_string(pos) + ")");
+    seen.push_back(tname);
     if (tname == "GRNS") {
       n = r.get<uint64_t>();
       for (auto* v : {&g.x, &g.y, &g.vx, &g.vy, &g.w, &g.fx, &g.fy, &g.tq, &g.r, &g.m, &g.inv_m, &g.inv_I})
@@ -406,7 +411,20 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
   if (tool_state.size() != w.tools.size())
     throw StateFileError(path + ": the file holds the state of " + std::to_string(tool_state.size()) +
                          " tool(s), the scene has " + std::to_string(w.tools.size()));
-  // nothing above has touched the world: a refused file leaves it as it was
+  // The tools load first, each checking its grain indices against n; a refused tool state puts
+  // back every tool as it was. Nothing above has touched the world: a refused file leaves it as it was.
+  {
+    std::vector<std::string> before(w.tools.size());
+    for (size_t t = 0; t < w.tools.size(); ++t) w.tools[t]->save(before[t]);
+    for (size_t t = 0; t < w.tools.size(); ++t) {
+      try {
+        w.tools[t]->load(tool_state[t], n);
+      } catch (const std::exception& e) {
+        for (size_t u = 0; u <= t; ++u) w.tools[u]->load(before[u], w.grains.size());
+        throw StateFileError(path + ": tool " + std::to_string(t) + ": " + e.what());
+      }
+    }
+  }
   g.active = active;
   w.grains = std::move(g);
   w.neighbors.set_histories(pairs);
@@ -424,13 +442,6 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
   w.grains.fx = std::move(fx);
   w.grains.fy = std::move(fy);
   w.grains.tq = std::move(tq);
-  for (size_t t = 0; t < w.tools.size(); ++t) {
-    try {
-      w.tools[t]->load(tool_state[t]);
-    } catch (const std::exception& e) {
-      throw StateFileError(path + ": tool " + std::to_string(t) + ": " + e.what());
-    }
-  }
   w.find_wall_candidates();
   return header;
 }

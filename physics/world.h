@@ -39,7 +39,9 @@ class Tool {
   virtual void on_rebuild(World&) {}
   // Its whole state as bytes, for checkpoints (continuation must be bitwise identical).
   virtual void save(std::string& out) const = 0;
-  virtual void load(const std::string& in) = 0;  // throws std::runtime_error on a bad size
+  // grains: how many grains the state being loaded holds; every grain index the tool saved is
+  // checked against it. Throws std::runtime_error on a bad size or an index out of range.
+  virtual void load(const std::string& in, size_t grains) = 0;
 };
 
 // Raised when the state blows up; the message names the grain, the step and the values.

@@ -2,6 +2,7 @@
 // of the paper (Eq. 1), the active window against the whole bed, a slider at rest, and P.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -119,7 +120,8 @@ TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
   std::string st;
   sl.save(st);
   ex.world().run(5);
-  sl.load(st);
+  const size_t ng = ex.world().grains.size();
+  sl.load(st, ng);
   EXPECT_TRUE(sl.contacts_known());
   ASSERT_EQ(sl.contacts().size(), c0.size());
   for (size_t k = 0; k < c0.size(); ++k) {
@@ -137,7 +139,7 @@ TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
   // the layout before: no contact list at the end
   const size_t tail = sizeof(uint64_t) + c0.size() * (2 * sizeof(uint32_t) + 4 * sizeof(double));
   ASSERT_GT(st.size(), tail);
-  sl.load(st.substr(0, st.size() - tail));
+  sl.load(st.substr(0, st.size() - tail), ng);
   EXPECT_TRUE(sl.contacts().empty());
   EXPECT_FALSE(sl.contacts_known());
   ex.world().run(1);
@@ -147,7 +149,20 @@ TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
   std::string bad = st;
   const uint32_t disk = 100000;
   std::memcpy(&bad[st.size() - c0.size() * (2 * sizeof(uint32_t) + 4 * sizeof(double))], &disk, sizeof disk);
-  EXPECT_THROW(sl.load(bad), std::runtime_error);
+  EXPECT_THROW(sl.load(bad, ng), std::runtime_error);
+  // so is a contact or a pair naming a grain the state does not have (a fuzzed checkpoint did
+  // that: forces() then read past the grain arrays)
+  std::string bad_grain = st;
+  const uint32_t grain = static_cast<uint32_t>(ng);
+  std::memcpy(&bad_grain[st.size() - c0.size() * (2 * sizeof(uint32_t) + 4 * sizeof(double)) + sizeof(uint32_t)], &grain,
+              sizeof grain);
+  EXPECT_THROW(sl.load(bad_grain, ng), std::runtime_error);
+  EXPECT_NO_THROW(sl.load(st, ng + 1));
+  ASSERT_FALSE(sl.pairs().empty());
+  uint32_t max_grain = 0;
+  for (const auto& p : sl.pairs()) max_grain = std::max(max_grain, p.grain);
+  EXPECT_THROW(sl.load(st, max_grain), std::runtime_error);
+  EXPECT_NO_THROW(sl.load(st, max_grain + 1));
 }
 
 TEST(SliderRun, WakeFollowsTheRearCornerWhileItTouches) {

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <iterator>
 #include <fstream>
 #include <string>
 #include <typeinfo>
@@ -151,6 +153,39 @@ TEST(Determinism, SavedStateContinuesBitwiseLikeOneNeverSaved) {
   for (size_t k = 0; k < a.neighbors.hist.size(); ++k) {
     const auto &ha = a.neighbors.hist[k], &hb = b.neighbors.hist[k];
     ASSERT_TRUE(ha.sx == hb.sx && ha.sy == hb.sy && ha.touching == hb.touching) << "history " << k;
+  }
+}
+
+// A state file holding one section twice is refused: a second grain section could change the
+// grain count the histories before it were checked against.
+TEST(Determinism, StateWithASectionTwiceIsRefused) {
+  const ss::Scene s = falling_scene(5);
+  ss::World a(s);
+  ss::deposit_bed(a);
+  a.init();
+  a.run(200);
+  const std::string file = temp_path("twice");
+  ss::save_state(a, file, {{"kind", "test"}});
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::remove(file.c_str());
+  ss::World b(s);
+  ASSERT_NO_THROW(ss::load_state_bytes(b, bytes, "ok.state"));
+  // the layout: 24-byte header + JSON, then sections of tag, length, payload, checksum
+  uint32_t hlen;
+  std::memcpy(&hlen, bytes.data() + 20, 4);
+  const size_t first = 24 + hlen;
+  ASSERT_EQ(bytes.substr(first, 4), "GRNS");
+  uint64_t len;
+  std::memcpy(&len, bytes.data() + first + 4, 8);
+  const std::string section = bytes.substr(first, 12 + len + 8);
+  const std::string twice = bytes.substr(0, first) + section + bytes.substr(first);
+  ss::World c(s);
+  try {
+    ss::load_state_bytes(c, twice, "twice.state");
+    FAIL() << "a state with GRNS twice was loaded";
+  } catch (const ss::StateFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("twice.state: section GRNS appears twice"), std::string::npos) << e.what();
   }
 }
 
