@@ -9,6 +9,14 @@
 #include <omp.h>
 #endif
 
+// "no dependence between iterations" for GCC's vectorizer; clang (the fuzz build) has no such
+// pragma and vectorizes these loops without it.
+#if defined(__GNUC__) && !defined(__clang__)
+#define SS_IVDEP _Pragma("GCC ivdep")
+#else
+#define SS_IVDEP
+#endif
+
 namespace ss {
 
 namespace {
@@ -40,7 +48,7 @@ void drift_runs(GrainState& g, const std::vector<uint32_t>& runs, double h, doub
   uint64_t fast = 0, moved = 0;
   for (size_t k = 0; k + 1 < runs.size(); k += 2) {
     const uint32_t e = runs[k + 1];
-#pragma GCC ivdep
+SS_IVDEP
     for (uint32_t i = runs[k]; i < e; ++i) {
       vx[i] += h * fx[i] * inv_m[i];
       vy[i] += h * fy[i] * inv_m[i];
@@ -72,7 +80,7 @@ void kick_runs(GrainState& g, const std::vector<uint32_t>& runs, double h) {
   const double* __restrict inv_I = g.inv_I.data();
   for (size_t k = 0; k + 1 < runs.size(); k += 2) {
     const uint32_t e = runs[k + 1];
-#pragma GCC ivdep
+SS_IVDEP
     for (uint32_t i = runs[k]; i < e; ++i) {
       vx[i] += h * fx[i] * inv_m[i];
       vy[i] += h * fy[i] * inv_m[i];
@@ -174,7 +182,7 @@ void World::compute_forces(double law_dt) {
   const auto& runs = g.active_runs;
   for (size_t k = 0; k + 1 < runs.size(); k += 2) {
     const uint32_t e = runs[k + 1];
-#pragma GCC ivdep
+SS_IVDEP
     for (uint32_t i = runs[k]; i < e; ++i) {
       fx[i] = 0.0;
       fy[i] = -grav * m[i];
