@@ -146,6 +146,11 @@ void run_run(RunArgs a) {
     if (ex->interrupted()) {
       // stopped at a step boundary: keep a checkpoint and the signals so far
       try {
+        frames->flush();  // the frames so far on disk (they are written on a thread)
+      } catch (const std::exception& e) {
+        fail(kOutput, std::string("interrupted, and a frame could not be written: ") + e.what());
+      }
+      try {
         ex->save_checkpoint(out + "/checkpoint.state",
                             {{"scene_file", std::filesystem::absolute(a.scene).string()}, {"overrides", a.set}, {"scene_text", scene_text}});
         write_signals_csv(out + "/signals.csv", res.signals);
@@ -160,6 +165,11 @@ void run_run(RunArgs a) {
   } catch (const SimulationError& e) {
     // keep what was measured: the signals so far and the last good state
     try {
+      frames->flush();  // the frames so far on disk
+    } catch (const std::exception& w) {
+      std::cerr << "sandslider: " << w.what() << std::endl;
+    }
+    try {
       if (ex->world().restore_last_good())
         save_state(ex->world(), out + "/last_good.state", {{"kind", "last_good"}, {"error", e.what()}});
     } catch (const std::exception& w) {
@@ -170,6 +180,10 @@ void run_run(RunArgs a) {
     // a frame, the recording or the video could not be written (disk full, ...): the files
     // already complete stay as they are (each is written atomically, a recording keeps its
     // complete frames); there is no summary.json
+    try {
+      frames->flush();  // a frame still being written is completed (or removed) before the exit
+    } catch (const std::exception&) {
+    }
     fail(kOutput, std::string("output failed during the run at x = ") + std::to_string(ex->travel_m() * 1e3) +
                       " mm: " + e.what());
   }

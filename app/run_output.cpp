@@ -42,6 +42,9 @@ void write_topography_csv(const std::string& path, const Signal& topo, const Sig
 
 // Frames: the renderer draws each snapshot into a reused image, written as
 // DIR/frames/frame_NNNNN.png (atomically), with scene, time, x and version in PNG text chunks.
+// The PNG is encoded and written by an AsyncPngWriter thread while the run goes on (the next
+// steps, or the next frame), as `sandslider render` does; a failed write is thrown by the next
+// frame() or by flush() / finish(), as the ImageIoError naming the file.
 // Streamlines and slider force arrows are time averages over the frames so far.
 // The renderer (and with it the offscreen context) is made at the first frame: a scene asking for
 // recordings only builds none, and a scene asking for neither builds no Impl at all (and the
@@ -54,7 +57,17 @@ struct FrameWriter::Impl {
   std::unique_ptr<FlowField> flow;
   SliderForceProfile forces;
   std::unique_ptr<RecordingWriter> recording;
+  std::unique_ptr<AsyncPngWriter> png;  // made at the first frame
   double next_frame = 0, next_record = 0;
+  // Waits for the frame being written, its error dropped: before an exception leaves frame(),
+  // so that the exit that reports it does not cut a PNG short (PATH.tmp left behind).
+  void drain() noexcept {
+    if (!png) return;
+    try {
+      png->finish();
+    } catch (...) {
+    }
+  }
 };
 
 FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string& scene_text,
@@ -89,12 +102,23 @@ double FrameWriter::every_m() const {
 
 void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due_m) {
   if (!impl_) return;
-  const double half = 0.6 * scene_.output.view_width_m;
   const double tol = 1e-9;
   const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
   const bool want_frame = fe > 0 && due_m + tol >= impl_->next_frame;
   const bool want_record = re > 0 && due_m + tol >= impl_->next_record;
   if (!want_frame && !want_record) return;
+  try {
+    frame_due(w, sl, x_m, due_m, want_frame, want_record);
+  } catch (...) {
+    impl_->drain();
+    throw;
+  }
+}
+
+void FrameWriter::frame_due(const World& w, const Slider& sl, double x_m, double due_m, bool want_frame, bool want_record) {
+  const double half = 0.6 * scene_.output.view_width_m;
+  const double tol = 1e-9;
+  const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
   const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
   if (want_record) {
     impl_->recording->append(snap, x_m);
@@ -114,12 +138,20 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due
   const long index = std::lround(due_m / fe);
   char name[40];
   std::snprintf(name, sizeof name, "/frames/frame_%05ld.png", index);
-  write_png(out_ + name, img);
+  if (!impl_->png) impl_->png = std::make_unique<AsyncPngWriter>();
+  // img gets back the buffer of a frame already written; an earlier frame's failed write is
+  // thrown here (this frame is queued all the same)
+  impl_->png->submit(out_ + name, img);
   ++count_;
+}
+
+void FrameWriter::flush() {
+  if (impl_ && impl_->png) impl_->png->finish();
 }
 
 void FrameWriter::finish() {
   if (!impl_) return;
+  flush();  // every PNG on disk (or its error thrown) before the video reads them
   if (impl_->recording) impl_->recording->close();
   if (!scene_.output.video || scene_.output.frames_every_m <= 0) return;
   // the video of every frame on disk, in order

@@ -22,12 +22,17 @@ class FrameWriter {
   ~FrameWriter();
   // the interval at which frame() wants to be called (0 = never)
   double every_m() const;
-  // x_m: the slider's travel; due_m: the drive distance this call is scheduled for
+  // x_m: the slider's travel; due_m: the drive distance this call is scheduled for. A frame's
+  // PNG is written on a thread while the run goes on; a failed write (ImageIoError, naming the
+  // file) is thrown by the next frame(), flush() or finish().
   void frame(const World& w, const Slider& s, double x_m, double due_m);
+  // Waits until every frame handed over is on disk; throws the first unreported write error.
+  void flush();
   void finish();
   int count() const { return count_; }
 
  private:
+  void frame_due(const World& w, const Slider& s, double x_m, double due_m, bool want_frame, bool want_record);
   struct Impl;
   Impl* impl_ = nullptr;
   const Scene& scene_;

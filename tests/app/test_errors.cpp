@@ -426,6 +426,19 @@ std::vector<Case> cases() {
                },
                "The frames written before stay complete PNGs and the recording keeps every complete frame (it is "
                "cut back to the last one, so a reader finds it unfinished but undamaged); no summary.json."});
+  c.push_back({"full-disk-run-frame", "run: a PNG frame does not fit (ulimit -f 8 KiB)",
+               {{"tiny.toml", tiny + "[output]\nframes_every_mm = 1\nwidth_px = 320\nheight_px = 180\nview_width_mm = 20\n"}},
+               {"run", "tiny.toml", "--cache", "cache", "--out", "out", "-q"}, 4,
+               {"cannot write PNG", "out/frames/frame_00000.png", "File too large"}, copy_tiny_bed, file_size_limit(8 * 1024),
+               [](const fs::path& d, const Out&) {
+                 EXPECT_FALSE(fs::exists(d / "out" / "summary.json"));
+                 // each frame is written atomically on the writer thread: none is left half-written
+                 for (const auto& e : fs::directory_iterator(d / "out" / "frames"))
+                   ADD_FAILURE() << "left behind: " << e.path();
+               },
+               "Frames are encoded and written on a thread of their own while the run goes on; a failed write "
+               "stops the run at its next frame (or at its end) with the file's name. No half-written PNG "
+               "and no summary.json are left."});
   return c;
 }
 
