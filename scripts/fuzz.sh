@@ -5,6 +5,13 @@
 # a crash to build-fuzz/crash-<t>-*: make it a regression test by copying it into
 # tests/fuzz/regressions/<t>/ (test_fuzz_regressions runs those in the ordinary suite).
 # Without clang the step is skipped with a message (scripts/install-deps.sh installs clang).
+#
+# Two ways to run it:
+# - exploring (the default): SECONDS per reader, a random libFuzzer seed, new inputs kept in
+#   build-fuzz/corpus/ for the next run. Run it for minutes when a reader changes.
+# - reproducible (what scripts/test.sh and CI run): SANDSLIDER_FUZZ_RUNS=N inputs per reader from
+#   seed SANDSLIDER_FUZZ_SEED (default 1), starting from the checked-in corpora only, so that every
+#   machine tries the same inputs and a CI verdict does not depend on luck or on machine speed.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,11 +26,23 @@ fi
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DSANDSLIDER_FUZZ=ON -DSANDSLIDER_TESTS=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target "${TARGETS[@]/#/fuzz_}"
+RUNS=${SANDSLIDER_FUZZ_RUNS:-}
 for t in "${TARGETS[@]}"; do
-  mkdir -p "build-fuzz/corpus/$t"
-  echo "fuzz: $t for $SECS s" >&2
-  "./build-fuzz/tests/fuzz/fuzz_$t" -max_total_time="$SECS" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    -artifact_prefix="build-fuzz/crash-$t-" "build-fuzz/corpus/$t" "tests/fuzz/corpus/$t" "tests/fuzz/regressions/$t" \
+  if [ -n "$RUNS" ]; then
+    # a fresh output corpus each time: what earlier runs found here must not change the inputs
+    rm -rf "build-fuzz/repro/$t"
+    mkdir -p "build-fuzz/repro/$t"
+    out="build-fuzz/repro/$t"
+    limits=(-runs="$RUNS" -seed="${SANDSLIDER_FUZZ_SEED:-1}")
+    echo "fuzz: $t, $RUNS inputs from seed ${SANDSLIDER_FUZZ_SEED:-1}" >&2
+  else
+    mkdir -p "build-fuzz/corpus/$t"
+    out="build-fuzz/corpus/$t"
+    limits=(-max_total_time="$SECS")
+    echo "fuzz: $t for $SECS s" >&2
+  fi
+  "./build-fuzz/tests/fuzz/fuzz_$t" "${limits[@]}" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    -artifact_prefix="build-fuzz/crash-$t-" "$out" "tests/fuzz/corpus/$t" "tests/fuzz/regressions/$t" \
     2> "build-fuzz/fuzz-$t.log" || { tail -60 "build-fuzz/fuzz-$t.log" >&2; echo "fuzz: $t FAILED (log: build-fuzz/fuzz-$t.log)" >&2; exit 1; }
   grep -E "^stat::number_of_executed_units|^stat::new_units_added" "build-fuzz/fuzz-$t.log" | tr '\n' ' ' >&2
   echo >&2

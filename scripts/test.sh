@@ -2,8 +2,8 @@
 # The whole test suite (docs/testing.md): installs what is missing (idempotent), builds (Release),
 # runs ctest; then the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (CMake preset
 # "asan", without its slowest whole-run tests, below), and a short fuzzing run of each
-# reader of user files (scripts/fuzz.sh). Each stage prints its wall time.
-# SANDSLIDER_FUZZ_SECONDS (default 10) sets the fuzzing time per reader.
+# reader of user files (scripts/fuzz.sh, reproducible mode: the same inputs on every machine).
+# Each stage prints its wall time. SANDSLIDER_FUZZ_RUNS (default 20000) sets the inputs per reader.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 stage() { printf '\n== test.sh: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
@@ -26,7 +26,9 @@ ctest --preset asan -j"$(nproc)" -LE emergent -E 'Sweep\.(Killed|CtrlC|Rows|Coll
 t2=$(date +%s)
 
 stage "fuzzing the scene, state and recording readers (build-fuzz/)"
-./scripts/fuzz.sh "${SANDSLIDER_FUZZ_SECONDS:-10}"
+# A fixed number of inputs from a fixed seed, not a time: a CI verdict must not depend on machine
+# speed or luck. Exploring for new crashes is `scripts/fuzz.sh SECONDS` (docs/testing.md).
+SANDSLIDER_FUZZ_RUNS="${SANDSLIDER_FUZZ_RUNS:-20000}" SANDSLIDER_FUZZ_SEED=1 ./scripts/fuzz.sh
 t3=$(date +%s)
 
 printf '\n== test.sh: all passed: Release %d s, sanitizers %d s, fuzzing %d s, total %d s\n' \
