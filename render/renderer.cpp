@@ -169,6 +169,23 @@ void main() {
   o = vec4(v_col.rgb, v_col.a * a);
 }
 )";
+// kSegFS for round segments only (kind 0), the same operations in the same order.
+const char* kRoundSegFS = R"(#version 330 core
+in vec2 v_uv;
+flat in float v_len;
+flat in vec4 v_q;
+flat in vec4 v_col;
+flat in float v_ink;
+out vec4 o;
+void main() {
+  float u = v_uv.x, v = v_uv.y, L = v_len, hw = v_q.x;
+  float uc = clamp(u, 0.0, L);
+  float sd = length(vec2(u - uc, v)) - hw;
+  float a = clamp(0.5 - sd, 0.0, 1.0) * v_ink;
+  if (a <= 0.0) discard;
+  o = vec4(v_col.rgb, v_col.a * a);
+}
+)";
 const char* kQuadVS = R"(#version 330 core
 layout(location = 0) in vec4 a_dst;
 layout(location = 1) in vec4 a_src;
@@ -246,10 +263,14 @@ struct Renderer::Impl {
   // Programs: 0 disk quads, 1 segment quads, 2 textured quads; one instance array each.
   // (Point sprites, one vertex per disk or segment, were measured: no faster for disks and 2.5x
   // slower for chains on llvmpipe, because their bounding squares cover more pixels.)
-  enum { kDiskQuad = 0, kSegQuad = 1, kTexQuad = 2, kPrograms = 3 };
+  // kRoundSeg: round-capped segments (force chains, streamlines) with a shader of their own,
+  // the same arithmetic as kSegQuad's round branch (same pixels, checked) without the butt and
+  // arrow branches, which llvmpipe evaluates for every fragment in masked lanes: 60 000 chains
+  // alone 63 against 72 ms of CPU, the bench frame 89 against 92 (docs/rendering.md, "Speed").
+  enum { kDiskQuad = 0, kSegQuad = 1, kTexQuad = 2, kRoundSeg = 3, kPrograms = 4 };
   std::unique_ptr<OffscreenContext> ctx;
   unsigned prog[kPrograms] = {}, vao[kPrograms] = {}, vbo[3] = {};
-  int u_view[kPrograms] = {-1, -1, -1};
+  int u_view[kPrograms] = {-1, -1, -1, -1};
   int u_tex = -1, u_sampler = -1;
   std::unique_ptr<GlyphAtlas> atlas;
   std::string atlas_font;
@@ -291,7 +312,7 @@ struct Renderer::Impl {
       if (id == t) return sz;
     return {1, 1};
   }
-  static int array_of(int type) { return type; }
+  static int array_of(int type) { return type == kRoundSeg ? 1 : type; }
   size_t array_size(int type) const {
     const int a = array_of(type);
     return a == 0 ? disks.size() : a == 1 ? segs.size() : quads.size();
@@ -313,7 +334,7 @@ struct Renderer::Impl {
   }
   void seg(float x0, float y0, float x1, float y1, float hw, SegKind k, Rgba c, float hl = 0, float hh = 0) {
     segs.push_back({x0, y0, x1, y1, hw, static_cast<float>(k), hl, hh, c});
-    record(kSegQuad);
+    record(k == kRound ? kRoundSeg : kSegQuad);
   }
   void rect(float x0, float y0, float x1, float y1, Rgba c) {
     const float ym = 0.5f * (y0 + y1);
@@ -413,6 +434,7 @@ void Renderer::Impl::setup_pipelines() {
   const GlApi& gl = ctx->gl();
   prog[kDiskQuad] = compile(kDiskVS, kDiskFS, "disk");
   prog[kSegQuad] = compile(kSegVS, kSegFS, "segment");
+  prog[kRoundSeg] = compile(kSegVS, kRoundSegFS, "round segment");
   prog[kTexQuad] = compile(kQuadVS, kQuadFS, "quad");
   for (int k = 0; k < kPrograms; ++k) u_view[k] = gl.GetUniformLocation(prog[k], "u_view");
   u_tex = gl.GetUniformLocation(prog[kTexQuad], "u_tex");
@@ -500,7 +522,7 @@ void Renderer::Impl::flush() {
       const uint32_t pattern[6] = {b, b + 1, b + 2, b + 2, b + 1, b + 3};
       std::copy(pattern, pattern + 6, &idx[6 * q]);
     }
-    for (int t : {kSegQuad, kTexQuad}) {  // the element buffer binding is VAO state
+    for (int t : {kSegQuad, kRoundSeg, kTexQuad}) {  // the element buffer binding is VAO state
       gl.BindVertexArray(vao[t]);
       gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
     }
