@@ -9,6 +9,7 @@ void add_bed_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_keys_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_analyze_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_figure_command(CLI::App& app);

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   ss::app::add_bench_command(app);
   ss::app::add_keys_command(app);
   ss::app::add_run_command(app);
+  ss::app::add_analyze_command(app);
   ss::app::add_sweep_command(app);
   ss::app::add_collect_command(app);
   ss::app::add_figure_command(app);

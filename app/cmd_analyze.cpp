@@ -1,0 +1,245 @@
+// sandslider analyze RUN_DIR|topography.csv [--from-mm X] [--to-mm Y] [--window-mm W [--step-mm S]]
+// Re-analyses a run's wake with the analysis the run itself used (physics/analysis.h, the team
+// options for the grain diameter), over the whole wake or over stretches of it: is a wake
+// periodic all along, or in bursts? The grain diameter is the file's sample spacing (the run
+// samples the wake every d); the untouched bed (initial_h_minus_h0_mm) is the floor, cut alike.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "app/common.h"
+#include "physics/analysis.h"
+
+namespace ss::app {
+namespace {
+
+struct AnalyzeOptions {
+  std::string input;
+  double from_mm = -std::numeric_limits<double>::infinity();
+  double to_mm = std::numeric_limits<double>::infinity();
+  double window_mm = 0, step_mm = 0;
+  std::string out;
+  bool json = false;
+};
+
+struct Wake {
+  std::string path;
+  Signal topo, floor;
+  double slider_length_mm = kNaN;  // from the run folder's summary.json, when there is one
+};
+
+bool is_dir(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+// topography.csv as the run writes it: x_mm,h_minus_h0_mm,initial_h_minus_h0_mm on a uniform grid
+Wake read_wake(const std::string& input) {
+  Wake w;
+  const bool dir = is_dir(input);
+  w.path = dir ? input + "/topography.csv" : input;
+  std::ifstream in(w.path);
+  if (!in) fail(kBadInput, w.path + ": cannot open (give a run folder or its topography.csv)");
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("x_mm,h_minus_h0_mm,initial_h_minus_h0_mm", 0) != 0)
+    fail(kBadInput, w.path + ": line 1: expected the header x_mm,h_minus_h0_mm,initial_h_minus_h0_mm of a run's "
+                             "topography.csv, found \"" + line.substr(0, 80) + "\"");
+  std::vector<double> x;
+  for (size_t ln = 2; std::getline(in, line); ++ln) {
+    if (line.empty()) continue;
+    double v[3];
+    std::istringstream ls(line);
+    std::string cell;
+    for (int k = 0; k < 3; ++k) {
+      if (!std::getline(ls, cell, ',')) fail(kBadInput, w.path + ": line " + std::to_string(ln) + ": expected 3 columns");
+      char* end = nullptr;
+      v[k] = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || *end != '\0' || !std::isfinite(v[k]))
+        fail(kBadInput, w.path + ": line " + std::to_string(ln) + ", column " + std::to_string(k + 1) + ": \"" + cell +
+                            "\" is not a number");
+    }
+    x.push_back(v[0]);
+    w.topo.v.push_back(v[1] * 1e-3);
+    w.floor.v.push_back(v[2] * 1e-3);
+  }
+  if (x.size() < 16) fail(kBadInput, w.path + ": " + std::to_string(x.size()) + " samples, too short a wake to analyse (16 at least)");
+  const double dx = (x.back() - x.front()) / double(x.size() - 1);
+  for (size_t k = 1; k < x.size(); ++k)
+    if (std::fabs(x[k] - x[k - 1] - dx) > 1e-6 * dx + 1e-9)
+      fail(kBadInput, w.path + ": line " + std::to_string(k + 2) + ": x_mm " + std::to_string(x[k]) +
+                          " breaks the uniform spacing " + std::to_string(dx) + " mm of the wake");
+  if (!(dx > 0)) fail(kBadInput, w.path + ": x_mm does not increase");
+  w.topo.x0_m = w.floor.x0_m = x.front() * 1e-3;
+  w.topo.dx_m = w.floor.dx_m = dx * 1e-3;
+  if (dir) {
+    std::ifstream js(input + "/summary.json");
+    if (js) {
+      try {
+        const nlohmann::json j = nlohmann::json::parse(js);
+        if (j.contains("slider_length_mm") && j["slider_length_mm"].is_number()) w.slider_length_mm = j["slider_length_mm"];
+      } catch (const std::exception&) {
+        // λ/l is then left out; the wake itself is all the analysis needs
+      }
+    }
+  }
+  return w;
+}
+
+// The samples of s from index i0 (inclusive) to i1 (exclusive).
+Signal slice(const Signal& s, size_t i0, size_t i1) {
+  Signal o;
+  o.dx_m = s.dx_m;
+  o.x0_m = s.x(i0);
+  o.v.assign(s.v.begin() + static_cast<std::ptrdiff_t>(i0), s.v.begin() + static_cast<std::ptrdiff_t>(i1));
+  return o;
+}
+
+// the first sample at or after x [m] (x rounded to a millionth of a sample: no float surprises)
+size_t index_at(const Signal& s, double x) {
+  const double k = std::ceil((x - s.x0_m) / s.dx_m - 1e-6);
+  return k <= 0 ? 0 : std::min(s.size(), static_cast<size_t>(k));
+}
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// The keys of summary.json that describe the wake, for one stretch.
+nlohmann::json analyse(const Wake& w, size_t i0, size_t i1) {
+  const Signal t = slice(w.topo, i0, i1), f = slice(w.floor, i0, i1);
+  nlohmann::json j;
+  j["from_mm"] = t.x0_m * 1e3;
+  j["to_mm"] = (t.x0_m + t.length_m()) * 1e3;
+  if (t.size() < 16) {
+    for (const char* k : {"periodicity", "wavelength_mm", "lambda_over_l", "amplitude_mm", "a_over_l", "rms_over_floor"})
+      j[k] = nullptr;
+    j["cycles"] = 0;
+    j["stable"] = true;
+    j["reason"] = "stretch too short to analyse";
+    return j;
+  }
+  // the run's options: AnalysisOptions::for_grain_diameter(d), with d the sample spacing
+  const WakeAnalysis a = analyse_wake(t, AnalysisOptions::for_grain_diameter(w.topo.dx_m), &f);
+  const double l = w.slider_length_mm * 1e-3;
+  j["periodicity"] = a.periodicity;
+  j["wavelength_mm"] = num(a.wavelength_m * 1e3);
+  j["lambda_over_l"] = num(a.wavelength_m / l);
+  j["amplitude_mm"] = num(a.amplitude_m * 1e3);
+  j["a_over_l"] = num(a.amplitude_m / l);
+  j["rms_over_floor"] = num(a.rms_over_floor);
+  j["cycles"] = a.cycles;
+  j["stable"] = a.stable;
+  j["reason"] = a.reason;
+  return j;
+}
+
+std::string cell(const nlohmann::json& v) {
+  if (v.is_null()) return "";
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_string()) {
+    std::string s = v.get<std::string>();
+    for (char& c : s)
+      if (c == ',' || c == '"') c = ';';
+    return s;
+  }
+  std::ostringstream os;
+  os << std::setprecision(10) << v.get<double>();
+  return os.str();
+}
+
+const char* kColumns[] = {"from_mm",      "to_mm",    "periodicity",    "wavelength_mm", "lambda_over_l", "amplitude_mm",
+                          "a_over_l",     "rms_over_floor", "cycles",   "stable",        "reason"};
+
+void run_analyze(const AnalyzeOptions& o) {
+  if (o.input.empty()) fail(kBadInput, "analyze: give a run folder or its topography.csv");
+  if (o.window_mm < 0 || !std::isfinite(o.window_mm))
+    fail(kBadInput, "analyze: --window-mm " + std::to_string(o.window_mm) + " must be > 0");
+  if (o.step_mm < 0 || !std::isfinite(o.step_mm)) fail(kBadInput, "analyze: --step-mm " + std::to_string(o.step_mm) + " must be > 0");
+  if (o.step_mm > 0 && o.window_mm == 0) fail(kBadInput, "analyze: --step-mm needs --window-mm");
+  if (!(o.to_mm > o.from_mm))
+    fail(kBadInput, "analyze: --to-mm " + std::to_string(o.to_mm) + " must be above --from-mm " + std::to_string(o.from_mm));
+  const Wake w = read_wake(o.input);
+  // samples [i0, i1) of the wake; stretches of n samples every m samples within it
+  const size_t i0 = std::isfinite(o.from_mm) ? index_at(w.topo, o.from_mm * 1e-3) : 0;
+  const size_t i1 = std::isfinite(o.to_mm) ? index_at(w.topo, o.to_mm * 1e-3) : w.topo.size();
+  if (i1 <= i0) fail(kBadInput, "analyze: no sample of " + w.path + " lies in the range asked for");
+  std::vector<nlohmann::json> rows;
+  if (o.window_mm > 0) {
+    const size_t n = static_cast<size_t>(std::llround(o.window_mm * 1e-3 / w.topo.dx_m));
+    const size_t m = o.step_mm > 0 ? std::max<size_t>(1, static_cast<size_t>(std::llround(o.step_mm * 1e-3 / w.topo.dx_m))) : n;
+    if (n == 0 || i0 + n > i1)
+      fail(kBadInput, "analyze: --window-mm " + std::to_string(o.window_mm) + " is longer than the wake analysed (" +
+                          std::to_string(double(i1 - i0) * w.topo.dx_m * 1e3) + " mm)");
+    for (size_t a = i0; a + n <= i1; a += m) rows.push_back(analyse(w, a, a + n));
+  } else {
+    rows.push_back(analyse(w, i0, i1));
+  }
+  std::ostringstream os;
+  const bool json = o.json || (o.out.size() > 5 && o.out.substr(o.out.size() - 5) == ".json");
+  if (json) {
+    nlohmann::json j;
+    j["topography"] = w.path;
+    j["grain_diameter_mm"] = w.topo.dx_m * 1e3;
+    j["slider_length_mm"] = num(w.slider_length_mm);
+    j["stretches"] = rows;
+    os << j.dump(2) << "\n";
+  } else {
+    for (size_t k = 0; k < std::size(kColumns); ++k) os << (k ? "," : "") << kColumns[k];
+    os << "\n";
+    for (const auto& r : rows) {
+      for (size_t k = 0; k < std::size(kColumns); ++k) os << (k ? "," : "") << cell(r[kColumns[k]]);
+      os << "\n";
+    }
+  }
+  if (o.out.empty()) {
+    std::cout << os.str() << std::flush;
+    return;
+  }
+  try {
+    write_text_atomic(o.out, os.str());
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  std::cerr << "analyze: " << rows.size() << " stretch" << (rows.size() == 1 ? "" : "es") << " -> " << o.out << std::endl;
+}
+
+}  // namespace
+
+void add_analyze_command(CLI::App& app) {
+  auto o = std::make_shared<AnalyzeOptions>();
+  CLI::App* c = app.add_subcommand(
+      "analyze", "Re-analyse a run's wake (periodicity, wavelength, amplitude, verdict) over the whole of it or stretch by stretch");
+  c->footer(
+      "The analysis is the one `run` wrote into summary.json (docs/analysis.md), with the grain diameter taken\n"
+      "from the wake's sample spacing; analysing the whole wake gives summary.json's numbers again.\n"
+      "Each stretch is analysed as a wake of its own (as the run does, its first wavelength is dropped as a\n"
+      "transient when a first pass finds one).\n"
+      "Output: CSV on stdout, or --out FILE.csv / FILE.json. Example, 30 slider lengths at a time:\n"
+      "  sandslider analyze runs/RS --window-mm 360 --step-mm 120");
+  c->add_option("input", o->input, "run folder (its topography.csv, and summary.json for l) or a topography.csv")->required();
+  c->add_option("--from-mm", o->from_mm, "start of the wake analysed [mm] (default: its start)");
+  c->add_option("--to-mm", o->to_mm, "end of the wake analysed [mm] (default: its end)");
+  c->add_option("--window-mm", o->window_mm, "analyse stretches of this length [mm] instead of the whole");
+  c->add_option("--step-mm", o->step_mm, "start of one stretch to the next [mm] (default: --window-mm, no overlap)");
+  c->add_option("--out,-o", o->out, "write FILE.csv or FILE.json (atomically) instead of CSV on stdout");
+  c->add_flag("--json", o->json, "JSON on stdout instead of CSV");
+  c->callback([o] {
+    try {
+      run_analyze(*o);
+    } catch (const std::invalid_argument& e) {
+      fail(kBadInput, std::string("analyze: ") + e.what());
+    }
+  });
+}
+
+}  // namespace ss::app
