@@ -1,5 +1,5 @@
-// Runs the sandslider binary for the CLI tests: exit code and stdout + stderr together; and reads
-// a file whole.
+// Runs the sandslider binary for the CLI tests: exit code and stdout + stderr together; reads a
+// file whole; makes a fresh folder for a test.
 #pragma once
 
 #include <sys/wait.h>
@@ -25,6 +25,14 @@ inline Result sh(const std::string& args) {
   while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+// An empty folder /tmp/sandslider-<room>-<name> for one test (what an earlier run left is removed).
+inline std::filesystem::path fresh_dir(const std::string& room, const std::string& name) {
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / ("sandslider-" + room + "-" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
 }
 
 // The whole file as bytes ("" when it cannot be read).

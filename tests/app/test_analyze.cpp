@@ -24,12 +24,7 @@ namespace {
 using cli_test::sh;
 using cli_test::slurp;
 
-fs::path tmpdir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sandslider-analyze-" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path tmpdir(const std::string& name) { return cli_test::fresh_dir("analyze", name); }
 
 constexpr double kD = 0.5;  // mm, the sample spacing = grain diameter
 

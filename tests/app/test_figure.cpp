@@ -23,12 +23,7 @@ namespace {
 using cli_test::Result;
 using cli_test::sh;
 
-fs::path tmpdir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sandslider-figure-" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path tmpdir(const std::string& name) { return cli_test::fresh_dir("figure", name); }
 
 using cli_test::slurp;
 

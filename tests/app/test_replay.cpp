@@ -27,12 +27,7 @@ namespace {
 using cli_test::Result;
 using cli_test::sh;
 
-fs::path tmpdir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sandslider-replay-" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path tmpdir(const std::string& name) { return cli_test::fresh_dir("replay", name); }
 
 // One run for every test: x = 0 .. 4.5 mm, PNG frames every 1 mm (5), a recording every 0.5 mm
 // (10 frames), 320 x 180. ctest runs each test in its own process: the first one makes the run

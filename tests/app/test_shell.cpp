@@ -26,12 +26,7 @@ namespace {
 using cli_test::Result;
 using cli_test::sh;
 
-fs::path tmpdir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sandslider-shell-" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path tmpdir(const std::string& name) { return cli_test::fresh_dir("shell", name); }
 
 // A bed of ~400 grains and a 4 mm slider on a 3 mm track: settles in a second or two, cached
 // for all the tests of this file.
