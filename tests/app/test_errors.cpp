@@ -234,6 +234,8 @@ std::vector<Case> cases() {
   // -- scene files: TOML
   c.push_back({"toml-syntax", "malformed TOML (a key without a value)", {{"bad.toml", "[grains]\ndiameter_mm =\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml:2:", "TOML syntax error"}});
+  c.push_back({"toml-unclosed-table", "malformed TOML (an unclosed table header)", {{"bad.toml", "[grains\ndiameter_mm = 0.5\n"}},
+               {"run", "bad.toml"}, 2, {"bad.toml:1:", "TOML syntax error", "table header"}});
   c.push_back({"toml-duplicate-key", "a key given twice", {{"bad.toml", "[slider]\nmass_g = 0.1\nmass_g = 0.2\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml:3:", "mass_g"}});
   c.push_back({"toml-binary", "not a text file at all", {}, {"run", "bad.toml"}, 2, {"bad.toml:1:"},
@@ -246,9 +248,13 @@ std::vector<Case> cases() {
                {"bad.toml", "[grain]", "did you mean [grains]?"}});
   c.push_back({"key-in-wrong-section", "a key in the wrong section", {{"bad.toml", "[bed]\nmass_g = 0.1\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[bed] mass_g", "did you mean [slider] mass_g?"}});
+  c.push_back({"key-outside-section", "a key outside any section", {{"bad.toml", "diameter_mm = 0.5\n"}}, {"run", "bad.toml"}, 2,
+               {"bad.toml", "diameter_mm = 0.5", "outside any section", "did you mean [grains] diameter_mm?"}});
   // -- wrong types
   c.push_back({"type-string-for-number", "a string where a number is expected", {{"bad.toml", "[grains]\ndiameter_mm = \"big\"\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[grains] diameter_mm = \"big\"", "expected a number"}});
+  c.push_back({"type-number-for-bool", "a number where true/false is expected", {{"bad.toml", "[window]\nenabled = 1\n"}},
+               {"run", "bad.toml"}, 2, {"bad.toml", "[window] enabled = 1", "expected true or false"}});
   c.push_back({"type-float-for-int", "a fraction where an integer is expected", {{"bad.toml", "[bed]\nseed = 1.5\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[bed] seed = 1.5", "expected an integer"}});
   c.push_back({"bad-enum", "a value not among the choices", {{"bad.toml", "[slider]\nmode = \"fre\"\n"}}, {"run", "bad.toml"}, 2,
@@ -262,30 +268,43 @@ std::vector<Case> cases() {
                {"bad.toml", "[grains] diameter_mm = -0.5", "must be > 0 (mm)"}});
   c.push_back({"zero-mass", "zero slider mass", {{"bad.toml", "[slider]\nmass_g = 0\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[slider] mass_g = 0", "must be > 0 (g)"}});
+  c.push_back({"negative-density", "negative grain density", {{"bad.toml", "[grains]\ndensity_kg_m3 = -1270\n"}}, {"run", "bad.toml"}, 2,
+               {"bad.toml", "[grains] density_kg_m3 = -1270", "must be > 0 (kg/m^3)"}});
   c.push_back({"negative-stiffness", "negative contact stiffness", {{"bad.toml", "[contact]\nkn_N_per_m = -3\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[contact] kn_N_per_m = -3", "must be > 0 (N/m)"}});
   c.push_back({"zero-stiffness-set", "zero stiffness through --set", {{"tiny.toml", tiny}},
                {"run", "tiny.toml", "--set", "contact.kn_N_per_m=0"}, 2, {"tiny.toml", "[contact] kn_N_per_m = 0", "--set"}});
   c.push_back({"dt-above-limit", "a time step above the stability limit", {{"bad.toml", "[run]\ndt_over_tc = 0.3\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[run] dt_over_tc = 0.3", "exceeds 0.2"}});
+  c.push_back({"restitution-above-1", "a restitution above 1", {{"bad.toml", "[contact]\nrestitution = 1.5\n"}}, {"run", "bad.toml"}, 2,
+               {"bad.toml", "[contact] restitution = 1.5", "(0, 1]"}});
   c.push_back({"polydispersity-1", "polydispersity 1 (grains of zero size)", {{"bad.toml", "[grains]\npolydispersity = 1\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[grains] polydispersity = 1", "[0, 1)"}});
   c.push_back({"angle-out-of-range", "a spatula angle past 180 degrees", {{"bad.toml", "[slider]\nfront_angle_deg = 190\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[slider] front_angle_deg = 190", "(0, 180) (deg)"}});
   c.push_back({"nan-value", "NaN through --set", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "slider.push_dx_mm=nan"}, 2,
                {"tiny.toml", "[slider] push_dx_mm = nan", "finite"}});
+  c.push_back({"inf-value", "infinity in the file", {{"bad.toml", "[run]\ndistance_mm = inf\n"}}, {"run", "bad.toml"}, 2,
+               {"bad.toml", "[run] distance_mm = inf", "finite"}});
+  c.push_back({"huge-seed", "a seed beyond the integer range", {{"bad.toml", "[bed]\nseed = 99999999999\n"}}, {"run", "bad.toml"}, 2,
+               {"bad.toml", "[bed] seed = 99999999999", "out of the integer range"}});
   // -- contradictory settings
   c.push_back({"window-smaller-than-slider", "an active window smaller than the slider",
                {{"bad.toml", "[slider]\nlength_mm = 48\n[window]\nahead_mm = 10\nbehind_mm = 10\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[window] ahead_mm = 10", "window smaller than the slider", "[slider] length_mm = 48"}});
   c.push_back({"bed-shorter-than-10d", "a bed shorter than 10 grains", {{"bad.toml", "[bed]\nlength_mm = 2\n"}}, {"bed", "bad.toml"}, 2,
                {"bad.toml", "[bed] length_mm = 2", "at least 10 grain diameters"}});
+  c.push_back({"slider-shorter-than-3-disks", "a slider shorter than 3 of its disks", {{"bad.toml", "[slider]\nlength_mm = 1\n"}},
+               {"run", "bad.toml"}, 2, {"bad.toml", "[slider] length_mm = 1", "at least 3 slider disk diameters", "1.8 mm"}});
   c.push_back({"bed-shorter-than-slider", "a bed shorter than the slider", {{"bad.toml", "[bed]\nlength_mm = 30\n[slider]\nlength_mm = 48\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[bed] length_mm = 30", "slider's horizontal extent"}});
   c.push_back({"track-longer-than-bed", "a track longer than the bed (found before settling)",
                {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "run.distance_mm=500", "--cache", "cache", "-q"}, 2,
                {"tiny.toml", "[bed] length_mm = 50", "too short for the track", "run.distance_mm"}, nullptr, {},
                no_file("cache")});
+  c.push_back({"settle-max-below-min", "a settling limit below the minimum time",
+               {{"bad.toml", "[bed]\nsettle_min_time_s = 1\nsettle_max_time_s = 0.5\n"}}, {"bed", "bad.toml"}, 2,
+               {"bad.toml", "[bed] settle_max_time_s = 0.5", "[bed] settle_min_time_s = 1"}});
   c.push_back({"odd-video-size", "an odd frame width for an H.264 video",
                {{"bad.toml", "[output]\nvideo = true\nframes_every_mm = 1\nwidth_px = 321\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[output] width_px = 321", "must be even"}});
@@ -296,17 +315,26 @@ std::vector<Case> cases() {
                {"tiny.toml", "--set expects section.key=value", "slider.mass_g"}});
   c.push_back({"set-unknown-key", "--set of a misspelt key", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "slider.mas_g=1"}, 2,
                {"tiny.toml", "[slider] mas_g", "did you mean mass_g?"}});
+  c.push_back({"set-section-only", "--set of a section", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "slider=3"}, 2,
+               {"tiny.toml", "--set needs section.key", "[slider]", "slider=3"}});
   c.push_back({"set-wrong-type", "--set of a word for an integer", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "bed.seed=abc"}, 2,
                {"tiny.toml", "[bed] seed = \"abc\"", "expected an integer"}});
+  c.push_back({"set-empty-value", "--set with nothing after =", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "grains.diameter_mm="}, 2,
+               {"tiny.toml", "[grains] diameter_mm = \"\"", "expected a number", "--set"}});
   // -- files that are missing or are not what they should be
   c.push_back({"missing-scene", "a scene file that does not exist", {}, {"run", "nope.toml"}, 2, {"nope.toml", "cannot open scene file"}});
   c.push_back({"scene-is-a-folder", "a folder given as the scene", {}, {"bed", "adir"}, 2, {"adir", "folder"},
                [](const fs::path& d) { fs::create_directories(d / "adir"); }});
   // -- command-line values
+  c.push_back({"no-command", "no subcommand", {}, {}, 1, {"A subcommand is required"}});
   c.push_back({"unknown-command", "an unknown subcommand", {}, {"rnu", "tiny.toml"}, 1, {"unknown command \"rnu\"", "did you mean run?"}});
   c.push_back({"unknown-option", "an unknown option", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--frobnicate"}, 1, {"--frobnicate"}});
+  c.push_back({"run-without-scene", "run without a scene", {}, {"run"}, 1, {"run", "a scene file is required", "--resume"}});
   c.push_back({"jobs-zero", "sweep --jobs 0", {{"s.toml", "[sweep]\nscene = \"tiny.toml\"\n"}}, {"sweep", "s.toml", "--jobs", "0"}, 1,
                {"--jobs", "0"}});
+  c.push_back({"jobs-not-a-number", "sweep --jobs two", {{"s.toml", "[sweep]\nscene = \"tiny.toml\"\n"}},
+               {"sweep", "s.toml", "--jobs", "two"}, 1, {"--jobs", "two"}});
   c.push_back({"resume-and-scene", "run --resume with a scene as well", {{"tiny.toml", tiny}},
                {"run", "tiny.toml", "--resume", "cp"}, 1, {"--resume", "give neither"},
                [](const fs::path& d) { fs::create_directories(d / "cp"); fs::copy_file(shared().checkpoint, d / "cp" / "checkpoint.state"); }});
@@ -341,8 +369,14 @@ std::vector<Case> cases() {
                  b[first_section(b) + 100] ^= 0x20;
                  return b;
                })});
+  c.push_back({"checkpoint-empty", "an empty checkpoint file", {}, {"run", "--resume", "cp"}, 2,
+               {"cp/checkpoint.state", "not a sandslider state file (empty)", "cannot be resumed"},
+               [](const fs::path& d) { put(d / "cp" / "checkpoint.state", ""); }});
   c.push_back({"checkpoint-is-a-bed", "a bed file where the checkpoint should be", {}, {"run", "--resume", "cp"}, 2,
                {"cp/checkpoint.state", "not a run checkpoint (kind \"bed\")"}, copy_of(shared().bed, "cp/checkpoint.state")});
+  c.push_back({"checkpoint-is-a-recording", "a recording where the checkpoint should be", {}, {"run", "--resume", "cp"}, 2,
+               {"cp/checkpoint.state", "not a sandslider state file", "SANDSLIDER-STATE magic", "cannot be resumed"},
+               copy_of(shared().recording, "cp/checkpoint.state")});
   c.push_back({"checkpoint-is-a-folder", "a folder where the checkpoint should be", {}, {"run", "--resume", "cp"}, 2,
                {"cp/checkpoint.state", "Is a directory"}, [](const fs::path& d) { fs::create_directories(d / "cp" / "checkpoint.state"); }});
   c.push_back({"cached-bed-truncated", "a cached bed cut short (e.g. a copy that stopped)", {{"tiny.toml", tiny}},
@@ -372,6 +406,8 @@ std::vector<Case> cases() {
   c.push_back({"sweep-missing", "a sweep file that does not exist", {}, {"sweep", "nope.toml"}, 2, {"nope.toml", "cannot open"}});
   c.push_back({"sweep-syntax", "malformed TOML in a sweep file", {{"s.toml", "[sweep\nscene = \"tiny.toml\"\n"}}, {"sweep", "s.toml"}, 2,
                {"s.toml:1:"}});
+  c.push_back({"sweep-no-scene", "a sweep without its scene", {{"s.toml", "[sweep]\nseeds = [1]\n"}}, {"sweep", "s.toml"}, 2,
+               {"s.toml", "[sweep] scene", "is required"}});
   c.push_back({"sweep-scene-missing", "a sweep whose scene does not exist", {{"s.toml", "[sweep]\nscene = \"nope.toml\"\n"}},
                {"sweep", "s.toml"}, 2, {"s.toml", "nope.toml", "no such file"}});
   c.push_back({"sweep-unknown-key", "a misspelt key in [sweep]", {{"tiny.toml", tiny}, {"s.toml", "[sweep]\nscene = \"tiny.toml\"\nseed = [1, 2]\n"}},
@@ -379,6 +415,9 @@ std::vector<Case> cases() {
   c.push_back({"sweep-grid-unknown-scene-key", "a grid over a scene key that does not exist",
                {{"tiny.toml", tiny}, {"s.toml", "[sweep]\nscene = \"tiny.toml\"\n[grid]\n\"slider.mass\" = [0.01, 0.02]\n"}},
                {"sweep", "s.toml"}, 2, {"s.toml", "unknown scene key slider.mass", "mass_g"}});
+  c.push_back({"sweep-bad-seeds", "seeds that are not integers",
+               {{"tiny.toml", tiny}, {"s.toml", "[sweep]\nscene = \"tiny.toml\"\nseeds = [1, \"two\"]\n"}}, {"sweep", "s.toml"}, 2,
+               {"s.toml:3:", "[sweep] seeds", "\"two\"", "not an integer"}});
   c.push_back({"collect-not-a-sweep", "collect of a folder that is not a sweep's", {}, {"collect", "adir"}, 2,
                {"adir/manifest.json", "cannot open"}, [](const fs::path& d) { fs::create_directories(d / "adir"); }});
   // -- a full disk (RLIMIT_FSIZE: a file cannot grow past the limit, as on a full disk)
