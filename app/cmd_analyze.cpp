@@ -121,7 +121,8 @@ nlohmann::json analyse(const Wake& w, size_t i0, size_t i1) {
   j["from_mm"] = t.x0_m * 1e3;
   j["to_mm"] = (t.x0_m + t.length_m()) * 1e3;
   if (t.size() < 16) {
-    for (const char* k : {"periodicity", "wavelength_mm", "lambda_over_l", "amplitude_mm", "a_over_l", "rms_over_floor"})
+    for (const char* k : {"periodicity", "wavelength_mm", "lambda_over_l", "amplitude_mm", "a_over_l", "rms_over_floor",
+                          "wavelength_acf_mm", "cycle_mean_mm"})
       j[k] = nullptr;
     j["cycles"] = 0;
     j["stable"] = true;
@@ -140,6 +141,9 @@ nlohmann::json analyse(const Wake& w, size_t i0, size_t i1) {
   j["cycles"] = a.cycles;
   j["stable"] = a.stable;
   j["reason"] = a.reason;
+  // the candidates behind the verdict, also where it rejects them (not in summary.json)
+  j["wavelength_acf_mm"] = num(a.wavelength_acf_m * 1e3);
+  j["cycle_mean_mm"] = num(a.wavelength_cycles_m * 1e3);
   return j;
 }
 
@@ -158,7 +162,7 @@ std::string cell(const nlohmann::json& v) {
 }
 
 const char* kColumns[] = {"from_mm",      "to_mm",    "periodicity",    "wavelength_mm", "lambda_over_l", "amplitude_mm",
-                          "a_over_l",     "rms_over_floor", "cycles",   "stable",        "reason"};
+                          "a_over_l",     "rms_over_floor", "cycles",   "stable",        "wavelength_acf_mm", "cycle_mean_mm", "reason"};
 
 void run_analyze(const AnalyzeOptions& o) {
   if (o.input.empty()) fail(kBadInput, "analyze: give a run folder or its topography.csv");
