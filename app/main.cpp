@@ -22,6 +22,10 @@ int main(int argc, char** argv) {
   ss::app::add_shell_command(app);
   ss::app::add_render_command(app);
   ss::app::add_export_command(app);
+  if (argc == 1) {
+    std::cerr << "sandslider: error: " << ss::app::no_command_message(app) << std::endl;
+    return ss::app::kUsage;
+  }
   if (argc > 1 && argv[1][0] != '-') {
     if (const std::string m = ss::app::unknown_command_message(app, argv[1]); !m.empty()) {
       std::cerr << "sandslider: error: " << m << std::endl;

@@ -17,9 +17,22 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
-std::string unknown_command_message(const CLI::App& app, const std::string& word) {
+namespace {
+std::vector<std::string> command_names(const CLI::App& app) {
   std::vector<std::string> names;
   for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(c->get_name());
+  return names;
+}
+
+std::string command_list(const std::vector<std::string>& names) {
+  std::string msg = "the commands are";
+  for (size_t i = 0; i < names.size(); ++i) msg += (i ? ", " : " ") + names[i];
+  return msg + " (sandslider --help)";
+}
+}  // namespace
+
+std::string unknown_command_message(const CLI::App& app, const std::string& word) {
+  const std::vector<std::string> names = command_names(app);
   if (names.empty() || std::find(names.begin(), names.end(), word) != names.end()) return {};
   std::string best;
   size_t best_d = 3;  // at most two edits away
@@ -27,9 +40,9 @@ std::string unknown_command_message(const CLI::App& app, const std::string& word
     if (size_t d = edit_distance(word, n); d < best_d) best = n, best_d = d;
   std::string msg = "unknown command \"" + word + "\"";
   if (!best.empty()) msg += " (did you mean " + best + "?)";
-  msg += "; the commands are";
-  for (size_t i = 0; i < names.size(); ++i) msg += (i ? ", " : " ") + names[i];
-  return msg + " (sandslider --help)";
+  return msg + "; " + command_list(names);
 }
+
+std::string no_command_message(const CLI::App& app) { return "no command given; " + command_list(command_names(app)); }
 
 }  // namespace ss::app

@@ -327,7 +327,7 @@ std::vector<Case> cases() {
   c.push_back({"scene-is-a-folder", "a folder given as the scene", {}, {"bed", "adir"}, 2, {"adir", "folder"},
                [](const fs::path& d) { fs::create_directories(d / "adir"); }});
   // -- command-line values
-  c.push_back({"no-command", "no subcommand", {}, {}, 1, {"A subcommand is required"}});
+  c.push_back({"no-command", "no subcommand", {}, {}, 1, {"sandslider: error: no command given; the commands are bed,"}});
   c.push_back({"unknown-command", "an unknown subcommand", {}, {"rnu", "tiny.toml"}, 1, {"unknown command \"rnu\"", "did you mean run?"}});
   c.push_back({"unknown-option", "an unknown option", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--frobnicate"}, 1, {"--frobnicate"}});
   c.push_back({"run-without-scene", "run without a scene", {}, {"run"}, 1, {"run", "a scene file is required", "--resume"}});
