@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -154,7 +155,17 @@ void add_sweep_command(CLI::App& app) {
   CLI::App* c = app.add_subcommand(
       "sweep", "Run a parameter sweep (grid or points x seeds), each run its own process; results.csv, points.csv");
   c->add_option("sweep", args->file, "sweep file (TOML, docs/sweeps.md)")->required();
-  c->add_option("--jobs,-j", args->jobs, "runs at a time (processes)")->check(CLI::Range(1, 1024));
+  // one message for a word, a fraction or a count out of range (CLI11's Range says "not in range" for "two")
+  const CLI::Validator jobs_count(
+      [](std::string& s) -> std::string {
+        char* end = nullptr;
+        const long v = std::strtol(s.c_str(), &end, 10);
+        if (s.empty() || *end != '\0') return "\"" + s + "\" is not a whole number of runs (1 to 1024)";
+        if (v < 1 || v > 1024) return s + " runs at a time: must be 1 to 1024";
+        return {};
+      },
+      "INT in [1 - 1024]");
+  c->add_option("--jobs,-j", args->jobs, "runs at a time (processes)")->check(jobs_count);
   c->add_option("--out,-o", args->out, "output folder (default: out/<sweep name>)");
   c->add_flag("--slurm", args->slurm, "write DIR/sweep.slurm (a job array, one task per run) and DIR/manifest.json");
   c->add_option("--task", args->task, "run only run K of DIR/manifest.json (a Slurm array task)")

@@ -35,8 +35,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; every command-line mistake exits 1 (kUsage), whatever CLI11's code
-    return app.exit(e) == 0 ? 0 : ss::app::kUsage;
+    // --help and --version exit 0; every command-line mistake exits 1 (kUsage), whatever CLI11's
+    // code, as one line in the form of every other error
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "sandslider: error: " << e.what() << " (--help lists the options)" << std::endl;
+    return ss::app::kUsage;
   }
   return 0;
 }
