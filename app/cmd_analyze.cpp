@@ -21,6 +21,7 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "physics/analysis.h"
+#include "physics/experiment.h"
 
 namespace ss::app {
 namespace {
@@ -112,38 +113,22 @@ size_t index_at(const Signal& s, double x) {
   return k <= 0 ? 0 : std::min(s.size(), static_cast<size_t>(k));
 }
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-// The keys of summary.json that describe the wake, for one stretch.
+// The keys of summary.json that describe the wake (wake_summary_json, the run's own), for one stretch.
 nlohmann::json analyse(const Wake& w, size_t i0, size_t i1) {
   const Signal t = slice(w.topo, i0, i1), f = slice(w.floor, i0, i1);
-  nlohmann::json j;
+  const bool too_short = t.size() < 16;
+  WakeAnalysis a;
+  if (too_short)
+    a.reason = "stretch too short to analyse";
+  else  // the run's options: AnalysisOptions::for_grain_diameter(d), with d the sample spacing
+    a = analyse_wake(t, AnalysisOptions::for_grain_diameter(w.topo.dx_m), &f);
+  nlohmann::json j = wake_summary_json(a, w.slider_length_mm * 1e-3);
+  if (too_short) j["periodicity"] = nullptr;  // not measured (summary.json's short wake says 0)
   j["from_mm"] = t.x0_m * 1e3;
   j["to_mm"] = (t.x0_m + t.length_m()) * 1e3;
-  if (t.size() < 16) {
-    for (const char* k : {"periodicity", "wavelength_mm", "lambda_over_l", "amplitude_mm", "a_over_l", "rms_over_floor",
-                          "wavelength_acf_mm", "cycle_mean_mm"})
-      j[k] = nullptr;
-    j["cycles"] = 0;
-    j["stable"] = true;
-    j["reason"] = "stretch too short to analyse";
-    return j;
-  }
-  // the run's options: AnalysisOptions::for_grain_diameter(d), with d the sample spacing
-  const WakeAnalysis a = analyse_wake(t, AnalysisOptions::for_grain_diameter(w.topo.dx_m), &f);
-  const double l = w.slider_length_mm * 1e-3;
-  j["periodicity"] = a.periodicity;
-  j["wavelength_mm"] = num(a.wavelength_m * 1e3);
-  j["lambda_over_l"] = num(a.wavelength_m / l);
-  j["amplitude_mm"] = num(a.amplitude_m * 1e3);
-  j["a_over_l"] = num(a.amplitude_m / l);
-  j["rms_over_floor"] = num(a.rms_over_floor);
-  j["cycles"] = a.cycles;
-  j["stable"] = a.stable;
-  j["reason"] = a.reason;
   // the candidates behind the verdict, also where it rejects them (not in summary.json)
-  j["wavelength_acf_mm"] = num(a.wavelength_acf_m * 1e3);
-  j["cycle_mean_mm"] = num(a.wavelength_cycles_m * 1e3);
+  j["wavelength_acf_mm"] = json_number(a.wavelength_acf_m * 1e3);
+  j["cycle_mean_mm"] = json_number(a.wavelength_cycles_m * 1e3);
   return j;
 }
 
@@ -194,7 +179,7 @@ void run_analyze(const AnalyzeOptions& o) {
     nlohmann::json j;
     j["topography"] = w.path;
     j["grain_diameter_mm"] = w.topo.dx_m * 1e3;
-    j["slider_length_mm"] = num(w.slider_length_mm);
+    j["slider_length_mm"] = json_number(w.slider_length_mm);
     j["stretches"] = rows;
     os << j.dump(2) << "\n";
   } else {

@@ -27,6 +27,7 @@
 #include "app/common.h"
 #include "app/usage.h"
 #include "physics/bed.h"
+#include "physics/experiment.h"
 #include "physics/scene.h"
 #include "physics/state_io.h"
 
@@ -466,7 +467,6 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
 
 nlohmann::json manifest_json(const Sweep& s) {
   using nlohmann::json;
-  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   json j;
   j["kind"] = "sandslider sweep manifest";
   j["version"] = 1;
@@ -500,12 +500,12 @@ nlohmann::json manifest_json(const Sweep& s) {
                          {"point", r.point},
                          {"seed", r.seed},
                          {"overrides", r.overrides},
-                         {"slider_length_mm", num(r.length_mm)},
-                         {"slider_mass_g", num(r.mass_g)},
-                         {"front_angle_deg", num(r.front_angle_deg)},
-                         {"push_dx_mm", num(r.push_dx_mm)},
-                         {"push_dy_mm", num(r.push_dy_mm)},
-                         {"pressure_Pa", num(r.pressure_Pa)},
+                         {"slider_length_mm", json_number(r.length_mm)},
+                         {"slider_mass_g", json_number(r.mass_g)},
+                         {"front_angle_deg", json_number(r.front_angle_deg)},
+                         {"push_dx_mm", json_number(r.push_dx_mm)},
+                         {"push_dy_mm", json_number(r.push_dy_mm)},
+                         {"pressure_Pa", json_number(r.pressure_Pa)},
                          {"load_error", r.load_error},
                          {"bed_file", r.bed_file}});
   }

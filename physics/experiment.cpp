@@ -307,21 +307,8 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     }
   for (double v : res.topography.v) hm += v;
   const double nn = std::max(1, n);
-  auto num = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  const WakeAnalysis& a = res.wake;
+  j = wake_summary_json(res.wake, l);
   j["scene"] = s.name;
-  j["wavelength_mm"] = num(a.wavelength_m * 1e3);
-  j["wavelength_err_mm"] = num(a.wavelength_err_m * 1e3);
-  j["amplitude_mm"] = num(a.amplitude_m * 1e3);
-  j["amplitude_err_mm"] = num(a.amplitude_err_m * 1e3);
-  j["amplitude_rms_mm"] = num(a.amplitude_rms_m * 1e3);
-  j["lambda_over_l"] = num(a.wavelength_m / l);
-  j["a_over_l"] = num(a.amplitude_m / l);
-  j["periodicity"] = a.periodicity;
-  j["cycles"] = a.cycles;
-  j["rms_over_floor"] = num(a.rms_over_floor);
-  j["stable"] = a.stable;
-  j["reason"] = a.reason;
   j["pressure_Pa"] = s.pressure_Pa();
   j["mean_theta_deg"] = th / nn * 180.0 / M_PI;
   j["mean_h_minus_h0_mm"] = res.topography.empty() ? 0.0 : hm / double(res.topography.size()) * 1e3;
@@ -450,6 +437,25 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
   }
   if (header) *header = h;
   return ex;
+}
+
+nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json wake_summary_json(const WakeAnalysis& a, double l) {
+  nlohmann::json j;
+  j["wavelength_mm"] = json_number(a.wavelength_m * 1e3);
+  j["wavelength_err_mm"] = json_number(a.wavelength_err_m * 1e3);
+  j["amplitude_mm"] = json_number(a.amplitude_m * 1e3);
+  j["amplitude_err_mm"] = json_number(a.amplitude_err_m * 1e3);
+  j["amplitude_rms_mm"] = json_number(a.amplitude_rms_m * 1e3);
+  j["lambda_over_l"] = json_number(a.wavelength_m / l);
+  j["a_over_l"] = json_number(a.amplitude_m / l);
+  j["periodicity"] = a.periodicity;
+  j["cycles"] = a.cycles;
+  j["rms_over_floor"] = json_number(a.rms_over_floor);
+  j["stable"] = a.stable;
+  j["reason"] = a.reason;
+  return j;
 }
 
 }  // namespace ss

@@ -116,4 +116,12 @@ class Experiment {
   double max_overlap_m_ = 0;  // largest overlap of any step since the slider was placed
 };
 
+// A number for JSON output: null where it is NaN or infinite (JSON has neither).
+nlohmann::json json_number(double v);
+// The keys of summary.json that describe the wake (wavelength_mm and its error, amplitude_mm, its
+// error and rms, lambda_over_l, a_over_l, periodicity, cycles, rms_over_floor, stable, reason),
+// for a slider of length slider_length_m (NaN: the two ratios are null). `sandslider analyze`
+// writes the same keys for any stretch of a wake.
+nlohmann::json wake_summary_json(const WakeAnalysis& a, double slider_length_m);
+
 }  // namespace ss
