@@ -142,7 +142,9 @@ void main() {
   gl_Position = vec4(p.x / u_view.x * 2.0 - 1.0, 1.0 - p.y / u_view.y * 2.0, 0.0, 1.0);
 }
 )";
-const char* kSegFS = R"(#version 330 core
+// The segment fragment shaders share their inputs (kSegVS's outputs) and the coverage of the
+// signed distance sd; they differ only in how sd is found (seg_fs() joins the three parts).
+const char* kSegFSHead = R"(#version 330 core
 in vec2 v_uv;
 flat in float v_len;
 flat in vec4 v_q;
@@ -150,7 +152,13 @@ flat in vec4 v_col;
 flat in float v_ink;
 out vec4 o;
 void main() {
-  float u = v_uv.x, v = v_uv.y, L = v_len, hw = v_q.x, sd;
+)";
+const char* kSegFSCoverage = R"(  float a = clamp(0.5 - sd, 0.0, 1.0) * v_ink;
+  if (a <= 0.0) discard;
+  o = vec4(v_col.rgb, v_col.a * a);
+}
+)";
+const char* kSegDistance = R"(  float u = v_uv.x, v = v_uv.y, L = v_len, hw = v_q.x, sd;
   int kind = int(v_q.y + 0.5);
   if (kind == 0) {
     float uc = clamp(u, 0.0, L);
@@ -164,28 +172,13 @@ void main() {
     float head = max((abs(v) - hh * (L - u) / hl) * k, ls - u);
     sd = min(shaft, head);
   }
-  float a = clamp(0.5 - sd, 0.0, 1.0) * v_ink;
-  if (a <= 0.0) discard;
-  o = vec4(v_col.rgb, v_col.a * a);
-}
 )";
-// kSegFS for round segments only (kind 0), the same operations in the same order.
-const char* kRoundSegFS = R"(#version 330 core
-in vec2 v_uv;
-flat in float v_len;
-flat in vec4 v_q;
-flat in vec4 v_col;
-flat in float v_ink;
-out vec4 o;
-void main() {
-  float u = v_uv.x, v = v_uv.y, L = v_len, hw = v_q.x;
+// kSegDistance for round segments only (kind 0), the same operations in the same order.
+const char* kRoundSegDistance = R"(  float u = v_uv.x, v = v_uv.y, L = v_len, hw = v_q.x;
   float uc = clamp(u, 0.0, L);
   float sd = length(vec2(u - uc, v)) - hw;
-  float a = clamp(0.5 - sd, 0.0, 1.0) * v_ink;
-  if (a <= 0.0) discard;
-  o = vec4(v_col.rgb, v_col.a * a);
-}
 )";
+std::string seg_fs(const char* distance) { return std::string(kSegFSHead) + distance + kSegFSCoverage; }
 const char* kQuadVS = R"(#version 330 core
 layout(location = 0) in vec4 a_dst;
 layout(location = 1) in vec4 a_src;
@@ -433,8 +426,8 @@ void Renderer::Impl::set_attributes(int type, size_t base) {
 void Renderer::Impl::setup_pipelines() {
   const GlApi& gl = ctx->gl();
   prog[kDiskQuad] = compile(kDiskVS, kDiskFS, "disk");
-  prog[kSegQuad] = compile(kSegVS, kSegFS, "segment");
-  prog[kRoundSeg] = compile(kSegVS, kRoundSegFS, "round segment");
+  prog[kSegQuad] = compile(kSegVS, seg_fs(kSegDistance).c_str(), "segment");
+  prog[kRoundSeg] = compile(kSegVS, seg_fs(kRoundSegDistance).c_str(), "round segment");
   prog[kTexQuad] = compile(kQuadVS, kQuadFS, "quad");
   for (int k = 0; k < kPrograms; ++k) u_view[k] = gl.GetUniformLocation(prog[k], "u_view");
   u_tex = gl.GetUniformLocation(prog[kTexQuad], "u_tex");
