@@ -329,13 +329,12 @@ void Slider::load(const std::string& in, size_t grains) {
   get(in, pos, np);
   if (np > in.size()) throw std::runtime_error("slider state: bad pair count");
   pairs_.resize(np);
-  const size_t ng = grains;
   for (auto& p : pairs_) {
     get(in, pos, p);
     // a damaged file must not index past the grains (forces() reads g.x[p.grain] unchecked)
-    if (p.disk >= n || p.grain >= ng)
+    if (p.disk >= n || p.grain >= grains)
       throw std::runtime_error("slider state: a pair names disk " + std::to_string(p.disk) + " of " + std::to_string(n) +
-                               " and grain " + std::to_string(p.grain) + " of " + std::to_string(ng));
+                               " and grain " + std::to_string(p.grain) + " of " + std::to_string(grains));
   }
   contacts_.clear();
   contacts_known_ = pos < in.size();
@@ -348,9 +347,9 @@ void Slider::load(const std::string& in, size_t grains) {
       get(in, pos, c.disk);
       get(in, pos, c.grain);
       for (double* v : {&c.fn, &c.ft, &c.nx, &c.ny}) get(in, pos, *v);
-      if (c.disk >= n || c.grain >= ng)
+      if (c.disk >= n || c.grain >= grains)
         throw std::runtime_error("slider state: a contact names disk " + std::to_string(c.disk) + " of " + std::to_string(n) +
-                                 " and grain " + std::to_string(c.grain) + " of " + std::to_string(ng));
+                                 " and grain " + std::to_string(c.grain) + " of " + std::to_string(grains));
     }
   }
   update_disks();
