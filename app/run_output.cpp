@@ -102,47 +102,41 @@ double FrameWriter::every_m() const {
 
 void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due_m) {
   if (!impl_) return;
+  const double half = 0.6 * scene_.output.view_width_m;
   const double tol = 1e-9;
   const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
   const bool want_frame = fe > 0 && due_m + tol >= impl_->next_frame;
   const bool want_record = re > 0 && due_m + tol >= impl_->next_record;
   if (!want_frame && !want_record) return;
   try {
-    frame_due(w, sl, x_m, due_m, want_frame, want_record);
+    const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
+    if (want_record) {
+      impl_->recording->append(snap, x_m);
+      impl_->next_record = (std::floor(due_m / re + tol) + 1) * re;
+    }
+    if (!want_frame) return;
+    impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
+    if (impl_->flow) impl_->flow->accumulate(snap);
+    if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
+    if (!impl_->renderer) impl_->renderer = std::make_unique<Renderer>();
+    impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
+    Image& img = impl_->image;
+    img.set_text("scene", scene_.name);
+    img.set_text("time_s", std::to_string(snap.time_s));
+    img.set_text("x_mm", std::to_string(x_m * 1e3));
+    img.set_text("version", SANDSLIDER_VERSION);
+    const long index = std::lround(due_m / fe);
+    char name[40];
+    std::snprintf(name, sizeof name, "/frames/frame_%05ld.png", index);
+    if (!impl_->png) impl_->png = std::make_unique<AsyncPngWriter>();
+    // img gets back the buffer of a frame already written; an earlier frame's failed write is
+    // thrown here (this frame is queued all the same)
+    impl_->png->submit(out_ + name, img);
+    ++count_;
   } catch (...) {
-    impl_->drain();
+    impl_->drain();  // the exit that reports the error must not cut a PNG short
     throw;
   }
-}
-
-void FrameWriter::frame_due(const World& w, const Slider& sl, double x_m, double due_m, bool want_frame, bool want_record) {
-  const double half = 0.6 * scene_.output.view_width_m;
-  const double tol = 1e-9;
-  const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
-  const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
-  if (want_record) {
-    impl_->recording->append(snap, x_m);
-    impl_->next_record = (std::floor(due_m / re + tol) + 1) * re;
-  }
-  if (!want_frame) return;
-  impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
-  if (impl_->flow) impl_->flow->accumulate(snap);
-  if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
-  if (!impl_->renderer) impl_->renderer = std::make_unique<Renderer>();
-  impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
-  Image& img = impl_->image;
-  img.set_text("scene", scene_.name);
-  img.set_text("time_s", std::to_string(snap.time_s));
-  img.set_text("x_mm", std::to_string(x_m * 1e3));
-  img.set_text("version", SANDSLIDER_VERSION);
-  const long index = std::lround(due_m / fe);
-  char name[40];
-  std::snprintf(name, sizeof name, "/frames/frame_%05ld.png", index);
-  if (!impl_->png) impl_->png = std::make_unique<AsyncPngWriter>();
-  // img gets back the buffer of a frame already written; an earlier frame's failed write is
-  // thrown here (this frame is queued all the same)
-  impl_->png->submit(out_ + name, img);
-  ++count_;
 }
 
 void FrameWriter::flush() {

@@ -32,7 +32,6 @@ class FrameWriter {
   int count() const { return count_; }
 
  private:
-  void frame_due(const World& w, const Slider& s, double x_m, double due_m, bool want_frame, bool want_record);
   struct Impl;
   Impl* impl_ = nullptr;
   const Scene& scene_;
