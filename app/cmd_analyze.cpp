@@ -7,13 +7,13 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <limits>
 #include <sstream>
 #include <string>
-#include <sys/stat.h>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -41,15 +41,11 @@ struct Wake {
   double slider_length_mm = kNaN;  // from the run folder's summary.json, when there is one
 };
 
-bool is_dir(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
-
 // topography.csv as the run writes it: x_mm,h_minus_h0_mm,initial_h_minus_h0_mm on a uniform grid
 Wake read_wake(const std::string& input) {
   Wake w;
-  const bool dir = is_dir(input);
+  std::error_code ec;
+  const bool dir = std::filesystem::is_directory(input, ec);
   w.path = dir ? input + "/topography.csv" : input;
   std::ifstream in(w.path);
   if (!in) fail(kBadInput, w.path + ": cannot open (give a run folder or its topography.csv)");
