@@ -53,7 +53,7 @@ def ma(col, k):
 with open(topo, "w") as fh:
     for k, r in enumerate(tp):
         fh.write("%g %.6g %.6g\n" % (float(r["x_mm"]) / l0, ma("h_minus_h0_mm", k), ma("initial_h_minus_h0_mm", k)))
-xmax = max(xmax_run for xmax_run in [float(tp[-1]["x_mm"]) / l0])
+xmax = float(tp[-1]["x_mm"]) / l0  # the wake of the --wake run sets both panels' x range
 rects = ""
 for k, r in enumerate(rows0):
     if r["stable"] == "false":
