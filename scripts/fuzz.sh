@@ -27,20 +27,20 @@ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=cl
   -DSANDSLIDER_FUZZ=ON -DSANDSLIDER_TESTS=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target "${TARGETS[@]/#/fuzz_}"
 RUNS=${SANDSLIDER_FUZZ_RUNS:-}
+SEED=${SANDSLIDER_FUZZ_SEED:-1}
 for t in "${TARGETS[@]}"; do
   if [ -n "$RUNS" ]; then
     # a fresh output corpus each time: what earlier runs found here must not change the inputs
-    rm -rf "build-fuzz/repro/$t"
-    mkdir -p "build-fuzz/repro/$t"
     out="build-fuzz/repro/$t"
-    limits=(-runs="$RUNS" -seed="${SANDSLIDER_FUZZ_SEED:-1}")
-    echo "fuzz: $t, $RUNS inputs from seed ${SANDSLIDER_FUZZ_SEED:-1}" >&2
+    rm -rf "$out"
+    limits=(-runs="$RUNS" -seed="$SEED")
+    echo "fuzz: $t, $RUNS inputs from seed $SEED" >&2
   else
-    mkdir -p "build-fuzz/corpus/$t"
     out="build-fuzz/corpus/$t"
     limits=(-max_total_time="$SECS")
     echo "fuzz: $t for $SECS s" >&2
   fi
+  mkdir -p "$out"
   "./build-fuzz/tests/fuzz/fuzz_$t" "${limits[@]}" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="build-fuzz/crash-$t-" "$out" "tests/fuzz/corpus/$t" "tests/fuzz/regressions/$t" \
     2> "build-fuzz/fuzz-$t.log" || { tail -60 "build-fuzz/fuzz-$t.log" >&2; echo "fuzz: $t FAILED (log: build-fuzz/fuzz-$t.log)" >&2; exit 1; }
