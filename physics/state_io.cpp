@@ -3,11 +3,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <vector>
@@ -289,7 +290,12 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   }
   section("END ", "");
 
-  const std::string tmp = path + ".tmp";
+  // The temporary name is unique to this process and call: two processes (ctest runs tests in
+  // parallel) or two sweep threads that settle the same bed into one cache at once must not
+  // truncate each other's file or rename it away under the other. The last rename wins, and
+  // both beds are the same bytes.
+  static std::atomic<unsigned> calls{0};
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(calls++);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw StateWriteError(path + ": cannot create: " + std::strerror(errno));
   try {

@@ -21,9 +21,9 @@ struct GlRun : ::testing::Test {
   fs::path d;
   std::string scene;
   void SetUp() override {
-    d = fs::temp_directory_path() / "sandslider-cli-gl";
-    fs::remove_all(d);
-    fs::create_directories(d);
+    // A folder per test: ctest runs the two tests at once, and a shared one was removed under the
+    // other test's run.
+    d = cli_test::fresh_dir("gl", ::testing::UnitTest::GetInstance()->current_test_info()->name());
     scene = (d / "tiny.toml").string();
     std::ofstream(scene) << "[bed]\nlength_mm = 50\nthickness_mm = 3\n[contact]\nkn_N_per_m = 100\n"
                             "[slider]\nlength_mm = 8\nmass_g = 0.0102\n[run]\ndistance_mm = 1\nrest_time_s = 0.02\n"
