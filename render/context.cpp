@@ -4,7 +4,10 @@
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
 
+#include <malloc.h>
+
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -209,7 +212,24 @@ class EglContext final : public OffscreenContext {
 
 namespace {
 std::atomic<long> g_contexts_created{0};
+
+// llvmpipe allocates and frees tens of MB per frame (vertex outputs, scene bins). With glibc's
+// defaults (the mmap threshold adapts to the sizes freed, the heap top is trimmed above 2x that
+// threshold) that memory was, depending on the layers drawn, given back to the kernel after every
+// frame and faulted in again in the next one: 8 700 page faults (34 MB) per frame for 60 000
+// force chains drawn alone, and a fault costs ~11 us here, so 110 of 170 ms of the frame
+// (docs/rendering.md, "Speed"). A fixed mmap threshold of 32 MB (glibc's largest) and a trim
+// threshold of 64 MB keep it in the heap. Once per process, when the first context is made, so
+// a run that draws no frame is untouched; SANDSLIDER_MALLOC_DEFAULTS set keeps glibc's defaults.
+void keep_frame_memory() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (std::getenv("SANDSLIDER_MALLOC_DEFAULTS")) return;
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  });
 }
+}  // namespace
 
 long OffscreenContext::contexts_created() { return g_contexts_created.load(); }
 
@@ -232,6 +252,7 @@ std::string backend_unavailable_reason(Backend b) {
 
 std::unique_ptr<OffscreenContext> OffscreenContext::create(Backend backend, int width, int height) {
   g_contexts_created.fetch_add(1);
+  keep_frame_memory();
   if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
     throw std::invalid_argument("offscreen context: bad size " + std::to_string(width) + "x" + std::to_string(height));
   if (backend == Backend::osmesa) return std::make_unique<OsmesaContext>(width, height);
