@@ -1,5 +1,6 @@
 #include "bench/bench_render.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -8,6 +9,8 @@
 #include <ctime>
 #include <stdexcept>
 #include <filesystem>
+#include <set>
+#include <string>
 #include <fstream>
 #include <thread>
 #include <vector>
@@ -23,6 +26,12 @@ double process_cpu_ms() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
+}
+// Minor page faults of the process so far (fresh memory touched; ~11 us each on this VM).
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
 }
 std::string load_average() {
   std::ifstream f("/proc/loadavg");
@@ -80,9 +89,36 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
         << ", " << frames << " frames, backend " << backend_name(backend) << " (" << r.context()->renderer_string() << ")\n";
     out << "first frame (context + shaders + atlas): " << first_ms << " ms; " << std::thread::hardware_concurrency()
         << " cores, load average " << load_average() << " (wall times grow with the load, CPU times much less)\n";
+    Image img;
+    // The layers alone: render + readback, process CPU, median of the frames after a warm-up
+    // frame, with the page faults per frame (llvmpipe's per-frame memory, see render/context.cpp).
+    {
+      const std::set<std::string> all = o.layers;
+      for (const std::set<std::string>& ls : std::vector<std::set<std::string>>{
+               {"grains"}, {"forces"}, {"grains", "forces"}, {"overlay"}, all}) {
+        RenderOptions lo = o;
+        lo.layers = ls;
+        r.render_into(img, s, lo, nullptr, nullptr, &L, &t);
+        std::vector<double> cpu;
+        const long f0 = minor_faults();
+        for (int f = 0; f < std::max(3, frames / 2); ++f) {
+          const double c0 = process_cpu_ms();
+          r.render_into(img, s, lo, nullptr, nullptr, &L, &t);
+          cpu.push_back(process_cpu_ms() - c0);
+        }
+        const long faults = (minor_faults() - f0) / static_cast<long>(cpu.size());
+        std::string name;
+        for (const auto& l : ls) name += (name.empty() ? "" : ",") + l;
+        std::sort(cpu.begin(), cpu.end());
+        char line[200];
+        std::snprintf(line, sizeof line, "layers %s: render+readback %.1f ms cpu (median of %zu frames), %ld page faults per frame\n",
+                      name.c_str(), cpu[cpu.size() / 2], cpu.size(), faults);
+        out << line;
+      }
+    }
+
     std::vector<double> render_ms, read_ms, png_ms, render_cpu, png_cpu;
     size_t png_bytes = 0;
-    Image img;
     for (int f = 0; f < frames; ++f) {
       s.time_s = 0.01 * f;
       const double c0 = process_cpu_ms();
@@ -147,6 +183,7 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
     // Pipelined, as a recorder would: the PNG of frame k is encoded and written (atomically, with
     // fsync) on a writer thread while frame k+1 renders. Wall and process CPU over all frames.
     double piped_ms = 0, piped_cpu = 0;
+    long piped_faults = 0;
     {
       AsyncPngWriter writer;
       Image buf;
@@ -160,6 +197,7 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
       writer.finish();
       const auto w0 = clk::now();
       const double c0 = process_cpu_ms();
+      const long f0 = minor_faults();
       for (int f = 0; f < frames; ++f) {
         s.time_s = 0.01 * f;
         r.render_into(buf, s, o, nullptr, nullptr, &L, &t);
@@ -168,11 +206,12 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
       writer.finish();
       piped_ms = ms(w0, clk::now()) / frames;
       piped_cpu = (process_cpu_ms() - c0) / frames;
+      piped_faults = (minor_faults() - f0) / frames;
       if (writer.frames_written() != static_cast<size_t>(frames) + 2) throw std::runtime_error("pipelined frames missing");
     }
     std::snprintf(line, sizeof line,
-                  "pipelined (PNG of frame k written on a thread while frame k+1 renders): %.1f ms wall, %.1f ms cpu per frame\n",
-                  piped_ms, piped_cpu);
+                  "pipelined (PNG of frame k written on a thread while frame k+1 renders): %.1f ms wall, %.1f ms cpu, %ld page faults per frame\n",
+                  piped_ms, piped_cpu, piped_faults);
     out << line;
     std::snprintf(line, sizeof line, "ms_per_frame=%.2f cpu_ms_per_frame=%.1f serial_ms_per_frame=%.2f load_average=%s target_ms=100\n",
                   piped_ms, piped_cpu, serial_ms, load_average().c_str());
