@@ -13,6 +13,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--bin", required=True, help="the sandslider binary")
 ap.add_argument("--window-l", type=float, default=30.0, help="stretch length in slider lengths")
 ap.add_argument("--step-l", type=float, default=10.0, help="stretch step in slider lengths")
+ap.add_argument("--title", default="RS over 90 l", help="what the runs are (the start of the title)")
 ap.add_argument("--wake", help="the run whose wake the lower panel shows (default: the first)")
 ap.add_argument("out")
 ap.add_argument("runs", nargs="+")
@@ -61,7 +62,7 @@ for k, r in enumerate(rows0):
             k + 1, float(r["from_mm"]) / l0, float(r["to_mm"]) / l0)
 gp = """set terminal pngcairo size 1100,900 font ",11" noenhanced
 set output "%s"
-set multiplot layout 2,1 title "RS over 90 l: periodicity of %g l stretches every %g l (sandslider analyze), filled = verdict ripples"
+set multiplot layout 2,1 title "%s: periodicity of %g l stretches every %g l (sandslider analyze), filled = verdict ripples"
 set grid
 set lmargin 11
 set xrange [0:%g]
@@ -80,7 +81,7 @@ set key inside left bottom opaque box
 %s
 plot "%s" using 1:3 with lines lc rgb "#b0b0b0" title "untouched bed", "%s" using 1:2 with lines lw 1.5 lc rgb "#1f77b4" title "wake of %s, 5 d average (shaded: verdict ripples)"
 unset multiplot
-""" % (a.out, a.window_l, a.step_l, xmax, xmax, ", \\\n  ".join(cmds), rects, topo, topo, name0)
+""" % (a.out, a.title, a.window_l, a.step_l, xmax, xmax, ", \\\n  ".join(cmds), rects, topo, topo, name0)
 open(os.path.join(tmp, "stretch.gp"), "w").write(gp)
 subprocess.run(["gnuplot", os.path.join(tmp, "stretch.gp")], check=True)
 print("wrote %s (%d runs; gnuplot script %s)" % (a.out, len(series), os.path.join(tmp, "stretch.gp")))
