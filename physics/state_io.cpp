@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cmath>
@@ -290,12 +289,11 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   }
   section("END ", "");
 
-  // The temporary name is unique to this process and call: two processes (ctest runs tests in
-  // parallel) or two sweep threads that settle the same bed into one cache at once must not
-  // truncate each other's file or rename it away under the other. The last rename wins, and
-  // both beds are the same bytes.
-  static std::atomic<unsigned> calls{0};
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(calls++);
+  // The temporary name carries the process id: two processes that save one path at once (two
+  // runs settling the same bed into one cache, as ctest's parallel tests do; a sweep locks its
+  // beds) must not truncate each other's file or rename it away under the other. The last rename
+  // wins, and a bed is the same bytes from either.
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw StateWriteError(path + ": cannot create: " + std::strerror(errno));
   try {

@@ -33,7 +33,7 @@ struct StateWriteError : StateFileError {
 // FNV-1a 64-bit hash of a byte string (section checksums, bed hashes).
 uint64_t fnv1a(const std::string& bytes);
 
-// Writes atomically (path.tmp.<pid>.<n>, fsync, rename). Throws StateWriteError (with errno text)
+// Writes atomically (path.tmp.<pid>, fsync, rename). Throws StateWriteError (with errno text)
 // on failure; the file at `path`, if any, is then left as it was and no temporary file remains.
 void save_state(const World& w, const std::string& path, const nlohmann::json& header);
 // Loads into a world built from the same scene; returns the header. The world is ready to step:

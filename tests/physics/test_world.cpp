@@ -3,6 +3,7 @@
 // across rebuilds), blow-up detection, and the energy budget without damping or friction.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 
 #include <unistd.h>
 
@@ -187,6 +188,43 @@ TEST(Determinism, StateWithASectionTwiceIsRefused) {
   } catch (const ss::StateFileError& e) {
     EXPECT_NE(std::string(e.what()).find("twice.state: section GRNS appears twice"), std::string::npos) << e.what();
   }
+}
+
+// Two processes saving one path at once (two runs caching the same bed) both succeed, and the
+// file left is a whole state. With one shared temporary name, one process's rename took the file
+// away from under the other ("rename failed") or truncated it mid-write.
+TEST(Determinism, TwoProcessesSavingOnePathAtOnceBothSucceed) {
+  const ss::Scene s = falling_scene(5);
+  ss::World a(s);
+  ss::deposit_bed(a);
+  a.init();
+  a.run(200);
+  const std::string file = temp_path("two_writers");
+  pid_t kids[2];
+  for (pid_t& k : kids) {
+    k = ::fork();
+    ASSERT_GE(k, 0);
+    if (k == 0) {
+      int failed = 0;
+      for (int i = 0; i < 40; ++i) {
+        try {
+          ss::save_state(a, file, {{"kind", "test"}});
+        } catch (const ss::StateWriteError&) {
+          ++failed;
+        }
+      }
+      ::_exit(failed == 0 ? 0 : 1);
+    }
+  }
+  for (pid_t k : kids) {
+    int status = 0;
+    ASSERT_EQ(::waitpid(k, &status, 0), k);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "a writer failed to save " << file;
+  }
+  ss::World b(s);
+  ASSERT_NO_THROW(ss::load_state(b, file));
+  std::remove(file.c_str());
+  EXPECT_TRUE(same_state(a.grains, b.grains));
 }
 
 // ------------------------------------------------------------------ neighbour list
