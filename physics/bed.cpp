@@ -220,6 +220,9 @@ std::string bed_hash(const Scene& s) {
      << ";rest=" << s.bed.rest_speed_m_s << ";tmin=" << s.bed.settle_min_time_s << ";kn=" << s.contact.kn_N_per_m
      << ";kt=" << s.contact.kt_over_kn << ";e=" << s.contact.restitution << ";gn=" << s.contact.gamma_n_per_s
      << ";gt=" << s.contact.tangential_damping_ratio << ";mu=" << s.contact.friction << ";dt=" << s.run.dt_over_tc;
+  // added after beds were cached: only the non-default choice enters the text, so that the
+  // existing hashes (half_step) stay valid
+  if (s.contact.dashpot_velocity == DashpotVelocity::Predicted) os << ";dashpot=predicted";
   const uint64_t h = fnv1a(os.str());
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));

@@ -34,6 +34,11 @@ struct PairInput {
   double vrx, vry;   // relative velocity
   double wi, wj;     // angular velocities (counter-clockwise)
   double meff;       // effective mass (needed by begin() only: the pair loop fills it lazily)
+  // What the dashpots add to the velocities above (contact.dashpot_velocity): zero in the
+  // half-step scheme; with `predicted`, (dt/2) times the accelerations of the last step, so
+  // that vr + dv estimates v(n+1). A law's springs integrate vr; its rate terms use vr + dv.
+  double dvx = 0.0, dvy = 0.0;  // of the relative velocity
+  double dwi = 0.0, dwj = 0.0;  // of the angular velocities
 };
 
 // Result on i (j gets the opposite force). Torques: tau_i = -radi * tor, tau_j = -radj * tor.

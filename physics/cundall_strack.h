@@ -5,6 +5,10 @@
 // formula holds exactly), the tangential displacement is a 2-vector projected onto the current
 // tangent line each step, and when sliding it is rescaled so that |F_t| = mu |F_n|.
 //
+// The dashpots see vr + dv (PairInput): with contact.dashpot_velocity = half_step dv = 0 and the
+// arithmetic is LAMMPS's; with `predicted` they see the estimate of v(n+1), while the tangential
+// spring still advances with v(n+1/2) (the midpoint rule of its displacement).
+//
 // Two paths, the same bits: force() for one pair (walls, tools, and the exact cone test), and
 // force_block() for the pair loop (pair_loop.h), which runs the shared arithmetic (core()) over a
 // block of pairs without branches, so that the compiler vectorizes it, and hands the few pairs
@@ -39,12 +43,13 @@ struct CundallStrack {
 
   // Everything up to the Coulomb test, for one pair (inlined in both paths).
   struct Core {
-    double r, rinv, ccel, vtr1, vtr2, sx, sy, fs1, fs2, fsq, fnmax;
+    double r, rinv, ccel, vtr1, vtr2, vdt1, vdt2, sx, sy, fs1, fs2, fsq, fnmax;
   };
-  template <bool Update>
+  // Pred: the dashpots add dv (dvx, dvy, dwi, dwj) to the velocities; !Pred: dv is not read.
+  template <bool Update, bool Pred>
   static inline Core core(double dx, double dy, double rsq, double radi, double radj, double vrx, double vry,
-                          double wi, double wj, double sx, double sy, double eta_n, double eta_t, double kn,
-                          double kt, double mu, double dt) {
+                          double wi, double wj, double dvx, double dvy, double dwi, double dwj, double sx,
+                          double sy, double eta_n, double eta_t, double kn, double kt, double mu, double dt) {
     Core c;
     c.r = std::sqrt(rsq);
     c.rinv = 1.0 / c.r;
@@ -55,11 +60,21 @@ struct CundallStrack {
     const double vt1 = vrx - vn1, vt2 = vry - vn2;
     const double wr3 = (radi * wi + radj * wj) * c.rinv;
     // normal force: spring on the overlap + dashpot
-    const double damp = eta_n * vnnr * rsqinv;
+    double vnnr_d = vnnr;
+    if constexpr (Pred) vnnr_d += dvx * dx + dvy * dy;
+    const double damp = eta_n * vnnr_d * rsqinv;
     c.ccel = kn * (radi + radj - c.r) * c.rinv - damp;
-    // relative tangential velocity at the contact
+    // relative tangential velocity at the contact (the spring's), and the dashpot's
     c.vtr1 = vt1 + dy * wr3;
     c.vtr2 = vt2 - dx * wr3;
+    c.vdt1 = c.vtr1;
+    c.vdt2 = c.vtr2;
+    if constexpr (Pred) {
+      const double dn = (dvx * dx + dvy * dy) * rsqinv;
+      const double dwr3 = (radi * dwi + radj * dwj) * c.rinv;
+      c.vdt1 += dvx - dx * dn + dy * dwr3;
+      c.vdt2 += dvy - dy * dn - dx * dwr3;
+    }
     // tangential spring: accumulate, then keep it in the tangent line. At dt = 0 (the set-up
     // force evaluation) the history is left as it is, as LAMMPS does (shearupdate = 0).
     if (Update) {
@@ -73,21 +88,26 @@ struct CundallStrack {
     }
     c.sx = sx;
     c.sy = sy;
-    c.fs1 = -(kt * sx + eta_t * c.vtr1);
-    c.fs2 = -(kt * sy + eta_t * c.vtr2);
+    c.fs1 = -(kt * sx + eta_t * c.vdt1);
+    c.fs2 = -(kt * sy + eta_t * c.vdt2);
     c.fsq = c.fs1 * c.fs1 + c.fs2 * c.fs2;
     c.fnmax = mu * std::fabs(c.ccel * c.r);
     return c;
+  }
+
+  template <bool Update, bool Pred>
+  Core core_of(const PairInput& in, const PairHistory& h, double dt) const {
+    return core<Update, Pred>(in.dx, in.dy, in.rsq, in.radi, in.radj, in.vrx, in.vry, in.wi, in.wj, in.dvx, in.dvy,
+                              in.dwi, in.dwj, h.sx, h.sy, h.eta_n, h.eta_t, kn, kt, mu, dt);
   }
 
   PairForce force(const PairInput& in, PairHistory& h, double dt) const {
     // |s|^2 before the update: LAMMPS's shrmag is only compared with zero, and sqrt(a) == 0
     // exactly when a == 0
     const bool update = dt != 0.0;
-    Core c = update ? core<true>(in.dx, in.dy, in.rsq, in.radi, in.radj, in.vrx, in.vry, in.wi, in.wj, h.sx, h.sy,
-                                 h.eta_n, h.eta_t, kn, kt, mu, dt)
-                    : core<false>(in.dx, in.dy, in.rsq, in.radi, in.radj, in.vrx, in.vry, in.wi, in.wj, h.sx, h.sy,
-                                  h.eta_n, h.eta_t, kn, kt, mu, dt);
+    const bool pred = in.dvx != 0.0 || in.dvy != 0.0 || in.dwi != 0.0 || in.dwj != 0.0;
+    const Core c = update ? (pred ? core_of<true, true>(in, h, dt) : core_of<true, false>(in, h, dt))
+                          : (pred ? core_of<false, true>(in, h, dt) : core_of<false, false>(in, h, dt));
     // LAMMPS's shrmag is |s| after the increment, before the projection
     const double shx = update ? h.sx + c.vtr1 * dt : h.sx, shy = update ? h.sy + c.vtr2 * dt : h.sy;
     const double shrmag2 = shx * shx + shy * shy;
@@ -100,8 +120,8 @@ struct CundallStrack {
       const double fs = std::sqrt(c.fsq), fnmax = c.fnmax;
       if (shrmag2 != 0.0 && kt > 0.0) {
         const double ratio = fnmax / fs;
-        h.sx = ratio * (h.sx + h.eta_t * c.vtr1 / kt) - h.eta_t * c.vtr1 / kt;
-        h.sy = ratio * (h.sy + h.eta_t * c.vtr2 / kt) - h.eta_t * c.vtr2 / kt;
+        h.sx = ratio * (h.sx + h.eta_t * c.vdt1 / kt) - h.eta_t * c.vdt1 / kt;
+        h.sy = ratio * (h.sy + h.eta_t * c.vdt2 / kt) - h.eta_t * c.vdt2 / kt;
         fs1 *= ratio;
         fs2 *= ratio;
       } else if (kt == 0.0 && fs > 0.0) {
@@ -126,13 +146,17 @@ struct CundallStrack {
 
   // The pair loop's pass 2: the shared arithmetic over all lanes (vectorized), then force() for
   // the lanes near the cone.
-  template <bool Update>
+  template <bool Update, bool Pred>
   void force_lanes(PairBlock& b, double dt) const {
     const int n = b.n;
     const double kn_ = kn, kt_ = kt, mu_ = mu;
     for (int l = 0; l < n; ++l) {
-      const Core c = core<Update>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l], b.vry[l], b.wi[l],
-                                  b.wj[l], b.sx[l], b.sy[l], b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt);
+      const Core c = Pred ? core<Update, true>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l], b.vry[l],
+                                               b.wi[l], b.wj[l], b.dvx[l], b.dvy[l], b.dwi[l], b.dwj[l], b.sx[l],
+                                               b.sy[l], b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt)
+                          : core<Update, false>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l],
+                                                b.vry[l], b.wi[l], b.wj[l], 0.0, 0.0, 0.0, 0.0, b.sx[l], b.sy[l],
+                                                b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt);
       b.fx[l] = b.dx[l] * c.ccel + c.fs1;
       b.fy[l] = b.dy[l] * c.ccel + c.fs2;
       b.tor[l] = c.rinv * (b.dx[l] * c.fs2 - b.dy[l] * c.fs1);
@@ -143,10 +167,13 @@ struct CundallStrack {
     }
   }
   void force_block(PairBlock& b, double dt) const {
-    if (dt != 0.0)
-      force_lanes<true>(b, dt);
-    else
-      force_lanes<false>(b, dt);
+    if (dt != 0.0) {
+      if (b.pred) force_lanes<true, true>(b, dt);
+      else force_lanes<true, false>(b, dt);
+    } else {
+      if (b.pred) force_lanes<false, true>(b, dt);
+      else force_lanes<false, false>(b, dt);
+    }
     for (int l = 0; l < b.n; ++l)
       if (b.flag[l] != 0.0) [[unlikely]] {
         PairHistory h = b.history(l);

@@ -13,6 +13,10 @@ struct GrainState {
   std::vector<double> x, y;        // centre [m]
   std::vector<double> vx, vy, w;   // velocity [m/s], angular velocity [rad/s] (ccw)
   std::vector<double> fx, fy, tq;  // force [N], torque [N m] of the current step
+  // contact.dashpot_velocity = predicted only (empty otherwise): (dt/2) a(n) of this step, the
+  // change from v(n+1/2) to the dashpots' estimate of v(n+1); zero for grains not integrated.
+  // Scratch of the step (World::step), not state: each step derives it from the forces.
+  std::vector<double> pvx, pvy, pw;
   std::vector<double> r;           // radius [m]
   std::vector<double> m;           // mass [kg]
   std::vector<double> inv_m;       // 1/m, 0 for fixed grains

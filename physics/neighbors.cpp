@@ -63,6 +63,7 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
     const uint8_t act = (!g.fixed[i] && in) ? 1 : 0;
     if (g.active[i] && !act) {  // leaving the window: frozen where it is
       g.vx[i] = g.vy[i] = g.w[i] = 0.0;
+      if (!g.pvx.empty()) g.pvx[i] = g.pvy[i] = g.pw[i] = 0.0;
     }
     g.active[i] = act;
     if (act) {

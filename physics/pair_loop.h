@@ -46,15 +46,26 @@ struct PairBlock {
   static constexpr int kSize = 64;
   alignas(64) double dx[kSize], dy[kSize], rsq[kSize], radi[kSize], radj[kSize];
   alignas(64) double vrx[kSize], vry[kSize], wi[kSize], wj[kSize];
+  // PairInput's dvx, dvy, dwi, dwj, gathered only when `pred` (contact.dashpot_velocity =
+  // predicted); otherwise they are zero and not read.
+  alignas(64) double dvx[kSize], dvy[kSize], dwi[kSize], dwj[kSize];
   alignas(64) double sx[kSize], sy[kSize], eta_n[kSize], eta_t[kSize];
   alignas(64) double fx[kSize], fy[kSize], tor[kSize], overlap[kSize];
   alignas(64) double sx_out[kSize], sy_out[kSize];
   alignas(64) double flag[kSize];  // scratch for the law
   uint32_t i[kSize], j[kSize], k[kSize];
   int n = 0;
+  bool pred = false;
 
   PairInput input(int l) const {
-    return PairInput{dx[l], dy[l], rsq[l], radi[l], radj[l], vrx[l], vry[l], wi[l], wj[l], 0.0};
+    PairInput in{dx[l], dy[l], rsq[l], radi[l], radj[l], vrx[l], vry[l], wi[l], wj[l], 0.0};
+    if (pred) {
+      in.dvx = dvx[l];
+      in.dvy = dvy[l];
+      in.dwi = dwi[l];
+      in.dwj = dwj[l];
+    }
+    return in;
   }
   PairHistory history(int l) const {
     PairHistory h;
@@ -215,6 +226,19 @@ inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t
     b.sy[l] = H.sy[k];
     b.eta_n[l] = H.eta_n[k];
     b.eta_t[l] = H.eta_t[k];
+  }
+  b.pred = !g.pvx.empty();
+  if (b.pred) {
+    const double* pvx = g.pvx.data();
+    const double* pvy = g.pvy.data();
+    const double* pw = g.pw.data();
+    for (int l = 0; l < n; ++l) {
+      const uint32_t i = b.i[l], j = b.j[l];
+      b.dvx[l] = pvx[i] - pvx[j];
+      b.dvy[l] = pvy[i] - pvy[j];
+      b.dwi[l] = pw[i];
+      b.dwj[l] = pw[j];
+    }
   }
 }
 

@@ -242,6 +242,8 @@ constexpr std::string_view kLayers[] = {"grains", "slider",        "forces",  "h
 // Index = SliderMode value.
 constexpr std::string_view kModes[] = {"free", "rotation_locked", "fixed"};
 constexpr std::string_view kGl[] = {"osmesa", "egl"};
+// Index = DashpotVelocity value.
+constexpr std::string_view kDashpotVelocity[] = {"half_step", "predicted"};
 
 std::string dt_check(double v) {
   if (v > 0.2)
@@ -303,6 +305,11 @@ const std::vector<KeyDef>& registry() {
         [](Scene& s) -> double& { return s.contact.tangential_damping_ratio; }),
       F("contact", "friction", "", 1, ge(0), "Coulomb coefficient mu (grain-grain, grain-floor)",
         [](Scene& s) -> double& { return s.contact.friction; }),
+      E("contact", "dashpot_velocity",
+        "velocity the dashpots see: half_step (v(n+1/2), as LAMMPS; restitution error first order in dt) "
+        "or predicted (v(n+1/2) + dt/2 a(n); second order)",
+        kDashpotVelocity, [](const Scene& s) { return static_cast<int>(s.contact.dashpot_velocity); },
+        [](Scene& s, int v) { s.contact.dashpot_velocity = static_cast<DashpotVelocity>(v); }),
 
       F("slider", "length_mm", "mm", mm, gt(0),
         "bottom plate length l (at least 3 slider disk diameters)",

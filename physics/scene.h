@@ -37,6 +37,12 @@ struct BedParams {
   std::string cache_dir;                 // where settled beds are cached ("" = default)
 };
 
+// Which velocity the dashpots see. half_step: v(n+1/2) of velocity Verlet, as LAMMPS's fix
+// nve/sphere + gran/hooke/history (our trajectories match LAMMPS's; the restitution error is first
+// order in dt: -4.2 % at e_n = 0.1 and t_c/50). predicted: v(n+1/2) + (dt/2) a(n), an estimate of
+// v(n+1) that makes the error second order (-0.16 % there); springs still integrate v(n+1/2).
+enum class DashpotVelocity { HalfStep, Predicted };
+
 struct ContactParams {
   std::string law = "cundall_strack";    // name of the contact-law plug-in
   double kn_N_per_m = 1000.0;            // normal spring stiffness k_N
@@ -45,6 +51,7 @@ struct ContactParams {
   double gamma_n_per_s = 0.0;            // if > 0: LAMMPS damping eta_n = gamma_n m_eff instead of e_n
   double tangential_damping_ratio = 0.5; // eta_t / eta_n (LAMMPS gran/hooke: 1/2)
   double friction = 0.8;                 // Coulomb coefficient mu (grain-grain, grain-floor)
+  DashpotVelocity dashpot_velocity = DashpotVelocity::HalfStep;
 };
 
 enum class SliderMode { Free, RotationLocked, Fixed };

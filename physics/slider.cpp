@@ -73,6 +73,7 @@ Slider::Slider(const Scene& s, const ContactParams& contact) {
   mode_ = sp.mode;
   skin_ = 0.1 * s.grains.diameter_m;
   law_ = make_contact_law(contact, sp.friction);
+  predict_ = contact.dashpot_velocity == DashpotVelocity::Predicted;
 
   // Mass data from Box2D: the disks as circle fixtures of equal density, in units of d (Box2D is
   // tuned for objects of about one unit). The inertia about the imposed centre of mass follows by
@@ -225,6 +226,11 @@ void Slider::first_half(World& w, double dt) {
   vx += h * ax;
   vy += h * ay;
   omega += h * al;
+  if (predict_) {
+    kick_vx_ = h * ax;
+    kick_vy_ = h * ay;
+    kick_omega_ = h * al;
+  }
   const double y_before = y;
   // move the centre of mass, then rebuild the origin from it
   const double c0 = std::cos(theta), s0 = std::sin(theta);
@@ -413,6 +419,8 @@ void Slider::forces(World& w, double dt) {
   std::vector<uint8_t> touched(disks_.size(), 0);
   contacts_.clear();
   contacts_known_ = true;
+  // not at the set-up evaluation (dt = 0), which sees full-step velocities
+  const bool pred = predict_ && dt != 0.0 && !g.pvx.empty();
   for (auto& p : pairs_) {
     const uint32_t i = p.grain, k = p.disk;
     const double dx = g.x[i] - dwx_[k], dy = g.y[i] - dwy_[k];
@@ -426,6 +434,12 @@ void Slider::forces(World& w, double dt) {
     const double ox = dwx_[k] - xc, oy = dwy_[k] - yc;
     const double vdx = vx - omega * oy, vdy = vy + omega * ox;
     PairInput in{dx, dy, rsq, g.r[i], disks_[k].r, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], omega, g.m[i]};
+    if (pred) {
+      in.dvx = g.pvx[i] - (kick_vx_ - kick_omega_ * oy);
+      in.dvy = g.pvy[i] - (kick_vy_ + kick_omega_ * ox);
+      in.dwi = g.pw[i];
+      in.dwj = kick_omega_;
+    }
     const PairForce f = law_->pair(in, p.h, dt);
     if (g.active[i]) {
       g.fx[i] += f.fx;

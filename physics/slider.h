@@ -115,6 +115,10 @@ class Slider final : public Tool {
   SliderMode mode_ = SliderMode::Free;
   double fixed_y_ = 0;
   std::unique_ptr<ContactLaw> law_;
+  // contact.dashpot_velocity = predicted: the first half kick of this step, (dt/2) a(n), which
+  // the dashpots add to v(n+1/2) (as the grains' pvx, pvy, pw)
+  bool predict_ = false;
+  double kick_vx_ = 0, kick_vy_ = 0, kick_omega_ = 0;
 
   // slider-grain pair list (rebuilt when a disk moved more than skin/2, or the world rebuilt)
   std::vector<Pair> pairs_;

@@ -30,7 +30,8 @@ namespace {
 // limit Q > 0, "q > Q or q is NaN" is the top bit of bits(q) | (bits(Q) - bits(q)), since
 // non-negative doubles order like their bit patterns and a NaN's pattern is above +inf's (or
 // has the top bit set itself).
-template <bool Check>
+// Pred (contact.dashpot_velocity = predicted): also keeps each kick, (dt/2) a(n), in pvx, pvy, pw.
+template <bool Check, bool Pred>
 void drift_runs(GrainState& g, const std::vector<uint32_t>& runs, double h, double dt, double jump2,
                 const double* __restrict xr, const double* __restrict yr, double lim2, int& too_fast_out,
                 int& moved_out) {
@@ -44,15 +45,24 @@ void drift_runs(GrainState& g, const std::vector<uint32_t>& runs, double h, doub
   const double* __restrict tq = g.tq.data();
   const double* __restrict inv_m = g.inv_m.data();
   const double* __restrict inv_I = g.inv_I.data();
+  double* __restrict pvx = g.pvx.data();
+  double* __restrict pvy = g.pvy.data();
+  double* __restrict pw = g.pw.data();
   const uint64_t J = std::bit_cast<uint64_t>(jump2), L = std::bit_cast<uint64_t>(lim2);
   uint64_t fast = 0, moved = 0;
   for (size_t k = 0; k + 1 < runs.size(); k += 2) {
     const uint32_t e = runs[k + 1];
 SS_IVDEP
     for (uint32_t i = runs[k]; i < e; ++i) {
-      vx[i] += h * fx[i] * inv_m[i];
-      vy[i] += h * fy[i] * inv_m[i];
-      w[i] += h * tq[i] * inv_I[i];
+      const double kx = h * fx[i] * inv_m[i], ky = h * fy[i] * inv_m[i], kw = h * tq[i] * inv_I[i];
+      vx[i] += kx;
+      vy[i] += ky;
+      w[i] += kw;
+      if constexpr (Pred) {
+        pvx[i] = kx;
+        pvy[i] = ky;
+        pw[i] = kw;
+      }
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
       const uint64_t v2 = std::bit_cast<uint64_t>(vx[i] * vx[i] + vy[i] * vy[i]);
@@ -132,6 +142,7 @@ void on_threads(int threads, F&& f) {
 World::World(const Scene& scene) : scene_(scene) {
   const auto& gp = scene_.grains;
   grain_law_ = make_contact_law(scene_.contact, scene_.contact.friction);
+  predict_ = scene_.contact.dashpot_velocity == DashpotVelocity::Predicted;
   const double r_min = 0.5 * (1.0 - gp.polydispersity) * gp.diameter_m;
   r_max_ = std::max(0.5 * (1.0 + gp.polydispersity) * gp.diameter_m,
                     0.5 * scene_.bed.floor_diameter_ratio * gp.diameter_m);
@@ -154,7 +165,13 @@ void World::init(bool from_reference) {
     neighbors.update(grains, region, true);
   for (auto& t : tools) t->on_rebuild(*this);
   find_wall_candidates();
+  // the set-up evaluation sees full-step velocities: no predictor
+  if (predict_) reset_predictor();
   compute_forces(0.0);
+}
+
+void World::reset_predictor() {
+  for (auto* v : {&grains.pvx, &grains.pvy, &grains.pw}) v->assign(grains.size(), 0.0);
 }
 
 void World::find_wall_candidates() {
@@ -267,6 +284,11 @@ void World::wall_forces(double law_dt) {
       if (std::fabs(dx) >= g.r[i]) continue;
       PairHistory& h = hist[i];
       PairInput in{dx, 0.0, dx * dx, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, g.m[i]};
+      if (predict_) {
+        in.dvx = g.pvx[i];
+        in.dvy = g.pvy[i];
+        in.dwi = g.pw[i];
+      }
       const PairForce f = grain_law_->pair(in, h, law_dt);
       g.fx[i] += f.fx;
       g.fy[i] += f.fy;
@@ -292,11 +314,16 @@ void World::step() {
   const double jump2 = jump * jump;
   const double lim2 = neighbors.displacement_check_limit2(g);
   int too_fast = 0, moved = 0;
+  if (predict_ && g.pvx.size() != g.size()) reset_predictor();
   auto drift = [&](const std::vector<uint32_t>& part, int& fast, int& far) {
+    const double* xr = neighbors.x_ref.data();
+    const double* yr = neighbors.y_ref.data();
     if (lim2 >= 0.0) {
-      drift_runs<true>(g, part, h, dt, jump2, neighbors.x_ref.data(), neighbors.y_ref.data(), lim2, fast, far);
+      if (predict_) drift_runs<true, true>(g, part, h, dt, jump2, xr, yr, lim2, fast, far);
+      else drift_runs<true, false>(g, part, h, dt, jump2, xr, yr, lim2, fast, far);
     } else {  // no usable reference positions: the list is rebuilt anyway
-      drift_runs<false>(g, part, h, dt, jump2, nullptr, nullptr, lim2, fast, far);
+      if (predict_) drift_runs<false, true>(g, part, h, dt, jump2, nullptr, nullptr, lim2, fast, far);
+      else drift_runs<false, false>(g, part, h, dt, jump2, nullptr, nullptr, lim2, fast, far);
       far = 1;
     }
   };

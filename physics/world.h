@@ -125,6 +125,9 @@ class World {
   } backup_;
   void keep_last_good();
   std::vector<uint32_t> wall_candidates_;  // active grains within reach of a wall (per list build)
+  // contact.dashpot_velocity = predicted: grains.pvx, pvy, pw kept by the drift (zeroed here)
+  bool predict_ = false;
+  void reset_predictor();
 
   Scene scene_;
   std::unique_ptr<ContactLaw> grain_law_;

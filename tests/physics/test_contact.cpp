@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "dem_fixtures.h"
 
@@ -40,8 +41,10 @@ struct Impact {
 
 // Grain a (radius d/2) moves at +v along x into a target: a free identical grain moving at -v, or
 // a fixed floor grain (diameter 1.5 d). No gravity, no walls. dt = t_c / steps_per_tc.
-Impact normal_impact(double e_n, bool fixed_target, double steps_per_tc = 50.0) {
+Impact normal_impact(double e_n, bool fixed_target, double steps_per_tc = 50.0,
+                     ss::DashpotVelocity dashpot = ss::DashpotVelocity::HalfStep) {
   ss::Scene s = hand_scene(e_n, 0.8);
+  s.contact.dashpot_velocity = dashpot;
   ss::World w(s);
   w.walls = false;
   w.set_gravity(0.0);
@@ -130,15 +133,104 @@ TEST(NormalImpactStrongDamping, RestitutionConvergesToTheLinearDashpotAtFirstOrd
   }
 }
 
-// The brief's literal requirement for e_n = 0.1: within 2 % at dt = t_c/50. Not met (-4.2 %, see
-// above): first-order error of the LAMMPS-identical integrator, not a wrong dashpot. REFERENCE.md
-// §3.2 measured 4.1 % (symplectic Euler) and 2.7 % (its Verlet) here and suggests 2 % only for
-// e >= 0.5. Kept, disabled, until the requirement or the integrator changes.
-TEST(NormalImpactStrongDamping, DISABLED_RestitutionPointOneWithinTwoPercentAtTcOver50) {
+// The brief's literal requirement, e within 2 % at dt = t_c/50 for e_n in {0.1, 0.5, 0.9}, with
+// contact.dashpot_velocity = predicted: the dashpot sees v(n+1/2) + (dt/2) a(n), and the error
+// becomes second order (measured at t_c/50, e_n = 0.1: +0.14 %; docs/speed_vs_error.md, "The dashpot"). The half-step
+// default (LAMMPS's arithmetic) meets it for e_n >= 0.5 only (above).
+constexpr auto kPredicted = ss::DashpotVelocity::Predicted;
+
+class NormalImpactPredicted : public ::testing::TestWithParam<double> {};
+
+TEST_P(NormalImpactPredicted, RestitutionAndDurationWithinTwoPercentAtTcOver50) {
+  const double e_n = GetParam();
   for (bool fixed : {false, true}) {
-    const Impact r = normal_impact(0.1, fixed, 50.0);
+    const Impact r = normal_impact(e_n, fixed, 50.0, kPredicted);
+    ASSERT_TRUE(r.done) << "no complete collision";
+    EXPECT_NEAR(r.e / r.e_theory, 1.0, 0.02)
+        << (fixed ? "grain-fixed grain" : "grain-grain") << ": measured e = " << r.e << ", e(zeta) = " << r.e_theory;
+    EXPECT_NEAR(r.duration_s / r.tc_s, 1.0, 0.02) << "contact lasted " << r.duration_s << " s, t_c = " << r.tc_s;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Restitution, NormalImpactPredicted, ::testing::Values(0.1, 0.5, 0.9));
+
+// The predictor removes the first-order error of the strong dashpot: at e_n = 0.1 and t_c/50 the
+// predicted dashpot is at least 10 times closer to e(zeta) than the half-step one.
+TEST(NormalImpactPredicted, StrongDampingErrorIsTenTimesSmallerThanTheHalfStepOne) {
+  for (bool fixed : {false, true}) {
+    const Impact half = normal_impact(0.1, fixed, 50.0), pred = normal_impact(0.1, fixed, 50.0, kPredicted);
+    ASSERT_TRUE(half.done && pred.done);
+    const double eh = std::fabs(half.e / half.e_theory - 1.0), ep = std::fabs(pred.e / pred.e_theory - 1.0);
+    EXPECT_LT(10.0 * ep, eh) << "half step " << eh << ", predicted " << ep;
+  }
+}
+
+// Second order: halving dt from t_c/50 to t_c/100 divides the error by about 4 (measured 3.7;
+// the half-step scheme's ratio is 2.1).
+TEST(NormalImpactPredicted, StrongDampingErrorConvergesAtSecondOrder) {
+  for (bool fixed : {false, true}) {
+    const Impact r50 = normal_impact(0.1, fixed, 50.0, kPredicted), r100 = normal_impact(0.1, fixed, 100.0, kPredicted);
+    ASSERT_TRUE(r50.done && r100.done);
+    const double e50 = r50.e / r50.e_theory - 1.0, e100 = r100.e / r100.e_theory - 1.0;
+    EXPECT_GT(e50 / e100, 3.0) << "errors " << e50 << ", " << e100;
+    EXPECT_LT(e50 / e100, 5.0) << "errors " << e50 << ", " << e100;
+  }
+}
+
+// The side walls take the same predictor (World::wall_forces): a grain into the wall x = 0.
+double wall_restitution(double e_n, ss::DashpotVelocity dashpot, double& e_theory) {
+  ss::Scene s = hand_scene(e_n, 0.8);
+  s.contact.dashpot_velocity = dashpot;
+  s.bed.length_m = 20 * kD;
+  ss::World w(s);
+  w.set_gravity(0.0);
+  const double R = 0.5 * kD, m = mass_of(w, R);
+  const double tc = ss::collision_time(s.contact, m), dt = tc / 50.0, v = 0.05;
+  e_theory = restitution_of(s.contact, m);
+  w.set_dt(dt);
+  const uint32_t a = w.grains.add(R + 3.37 * v * dt, 5 * kD, R, w.areal_density(), false);
+  w.grains.vx[a] = -v;
+  w.init();
+  for (int k = 0; k < 400 && !(w.grains.x[a] > R + 2 * v * dt && w.grains.vx[a] > 0); ++k) w.step();
+  return w.grains.vx[a] / v;
+}
+
+TEST(NormalImpactPredicted, SideWallRestitutionWithinTwoPercentAtTcOver50) {
+  double et = 0;
+  const double half = wall_restitution(0.1, ss::DashpotVelocity::HalfStep, et);
+  const double pred = wall_restitution(0.1, kPredicted, et);
+  EXPECT_NEAR(pred / et, 1.0, 0.02) << "e = " << pred << ", e(zeta) = " << et;
+  EXPECT_LT(half / et, 0.97) << "the half-step wall contact lost its first-order error: is the predictor used?";
+}
+
+// The table of docs/speed_vs_error.md ("The dashpot"), printed by
+//   build/tests/test_physics --gtest_filter='NormalImpactPredicted.TableOfErrors'
+// Asserted: the predicted dashpot within 1.5 % of e(zeta) and t_c at every dt from t_c/20 down,
+// for every e_n of the table (the half-step one is 12 % low at e_n = 0.1 and t_c/20).
+TEST(NormalImpactPredicted, TableOfErrors) {
+  std::printf("| e_n | dt | e error, half_step | e error, predicted | duration error, half_step | predicted |\n"
+              "|---|---|---|---|---|---|\n");
+  for (double e : {0.1, 0.5, 0.9})
+    for (double n : {20.0, 25.0, 50.0, 100.0}) {
+      const Impact h = normal_impact(e, false, n), p = normal_impact(e, false, n, kPredicted);
+      ASSERT_TRUE(h.done && p.done);
+      const double eh = h.e / h.e_theory - 1, ep = p.e / p.e_theory - 1;
+      const double dh = h.duration_s / h.tc_s - 1, dp = p.duration_s / p.tc_s - 1;
+      std::printf("| %.1f | t_c/%g | %+.2f %% | %+.2f %% | %+.2f %% | %+.2f %% |\n", e, n, 100 * eh, 100 * ep, 100 * dh,
+                  100 * dp);
+      EXPECT_LT(std::fabs(ep), 0.015) << "e_n " << e << ", t_c/" << n;
+      EXPECT_LT(std::fabs(dp), 0.015) << "e_n " << e << ", t_c/" << n;
+      // the grain-fixed grain pair gives the same errors (the same m_eff scaling)
+      const Impact pf = normal_impact(e, true, n, kPredicted);
+      EXPECT_NEAR(pf.e / pf.e_theory - 1, ep, 1e-6);
+    }
+}
+
+TEST(NormalImpactPredicted, ElasticContactStillReturnsTheKineticEnergy) {
+  for (bool fixed : {false, true}) {
+    const Impact r = normal_impact(1.0, fixed, 50.0, kPredicted);
     ASSERT_TRUE(r.done);
-    EXPECT_NEAR(r.e / r.e_theory, 1.0, 0.02) << "measured e = " << r.e << ", e(zeta) = " << r.e_theory;
+    EXPECT_NEAR(r.energy_ratio, 1.0, 1e-4) << (fixed ? "grain-fixed grain" : "grain-grain");
   }
 }
 

@@ -71,9 +71,7 @@ std::vector<Lane> random_lanes(const ss::CundallStrack& law, int n, double dt, u
     if (kind == 2 && law.kt > 0.0) {
       const double eps = u(rng) < 0.2 ? 0.0 : (u(rng) - 0.5) * std::pow(10.0, -6.0 * (1.0 + u(rng)));
       for (int it = 0; it < 3; ++it) {
-        const auto c = ss::CundallStrack::core<true>(l.in.dx, l.in.dy, l.in.rsq, l.in.radi, l.in.radj, l.in.vrx,
-                                                     l.in.vry, l.in.wi, l.in.wj, l.h.sx, l.h.sy, l.h.eta_n,
-                                                     l.h.eta_t, law.kn, law.kt, law.mu, dt);
+        const auto c = law.core_of<true, false>(l.in, l.h, dt);
         const double scale = c.fnmax / std::sqrt(c.fsq) * (1.0 + eps);
         l.h.sx *= scale;
         l.h.sy *= scale;
@@ -90,13 +88,28 @@ struct Counts {
   int capped = 0;         // lanes on the cone after the force (|F_t| = mu |F_n|)
   int flagged_inside = 0; // near the cone, yet inside it
 };
-void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_t seed, Counts& n_) {
+// pred: the lanes also carry a dashpot predictor dv (contact.dashpot_velocity = predicted), a
+// tenth of the velocities or below, some of it zero.
+void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_t seed, Counts& n_,
+                                bool pred = false) {
   const int n = 3 * ss::PairBlock::kSize;
-  const std::vector<Lane> lanes = random_lanes(law, n, dt, seed);
+  std::vector<Lane> lanes = random_lanes(law, n, dt, seed);
+  if (pred) {
+    std::mt19937_64 rng(seed + 100);
+    std::uniform_real_distribution<double> u(-0.1, 0.1);
+    for (Lane& l : lanes) {
+      const double k = u(rng) < -0.08 ? 0.0 : 1.0;
+      l.in.dvx = k * u(rng) * (std::fabs(l.in.vrx) + 1e-9);
+      l.in.dvy = k * u(rng) * (std::fabs(l.in.vry) + 1e-9);
+      l.in.dwi = k * u(rng) * std::fabs(l.in.wi);
+      l.in.dwj = k * u(rng) * std::fabs(l.in.wj);
+    }
+  }
   int used = 0, fill = 1;
   while (used < n) {
     ss::PairBlock b;
     b.n = std::min(fill, n - used);
+    b.pred = pred;
     for (int l = 0; l < b.n; ++l) {
       const Lane& x = lanes[static_cast<size_t>(used + l)];
       b.dx[l] = x.in.dx;
@@ -108,6 +121,10 @@ void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_
       b.vry[l] = x.in.vry;
       b.wi[l] = x.in.wi;
       b.wj[l] = x.in.wj;
+      b.dvx[l] = x.in.dvx;
+      b.dvy[l] = x.in.dvy;
+      b.dwi[l] = x.in.dwi;
+      b.dwj[l] = x.in.dwj;
       b.sx[l] = x.h.sx;
       b.sy[l] = x.h.sy;
       b.eta_n[l] = x.h.eta_n;
@@ -146,10 +163,26 @@ TEST(PairLoop, BlockForcesAreBitwiseThoseOfTheScalarLaw) {
   EXPECT_GT(n.flagged_inside, 10);
 }
 
+// The same with the dashpot predictor in the lanes (force() then takes its Pred path too, except
+// on the lanes whose dv is zero, where both paths must still agree).
+TEST(PairLoop, BlockForcesWithTheDashpotPredictorAreBitwiseThoseOfTheScalarLaw) {
+  Counts n;
+  for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
+    for (uint64_t seed : {1u, 2u, 3u}) {
+      expect_block_equals_scalar(make_law(kt_over_kn), 5e-7, seed, n, true);
+      if (HasFatalFailure()) return;
+    }
+  EXPECT_GT(n.flagged, 50);
+  EXPECT_GT(n.capped, 50);
+}
+
 // Two worlds, one with the vectorized law and one with the generic path, over a run in which
 // grains fall, land, slide and settle (neighbour-list rebuilds, contacts opening and closing).
-TEST(PairLoop, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
+class PairLoopRun : public ::testing::TestWithParam<ss::DashpotVelocity> {};
+
+TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
   ss::Scene s = ss::parse_scene("[bed]\nlength_mm = 10\nthickness_mm = 2\nseed = 4\n", "pair_loop");
+  s.contact.dashpot_velocity = GetParam();
   ss::Scene s2 = s;
   s2.contact.law = "test_cundall_strack_scalar";
   ss::World a(s), b(s2);
@@ -175,5 +208,8 @@ TEST(PairLoop, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
     ASSERT_TRUE(same_bits(ha.sx, hb.sx) && same_bits(ha.sy, hb.sy) && ha.touching == hb.touching) << "history " << k;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(DashpotVelocity, PairLoopRun,
+                         ::testing::Values(ss::DashpotVelocity::HalfStep, ss::DashpotVelocity::Predicted));
 
 }  // namespace

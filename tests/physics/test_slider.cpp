@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "physics/cundall_strack.h"
 #include "physics/experiment.h"
 #include "physics/rigid_world.h"
 #include "physics/slider.h"
@@ -104,6 +105,55 @@ TEST(SliderRun, AtRestWithoutDriveStaysAtRest) {
   EXPECT_LT(std::fabs(sl.theta - th0), 1e-3);
   // the drive spring (v = 0) holds it: a force far below the weight
   EXPECT_LT(std::fabs(sl.pull_force_N), 0.05 * sl.mass() * 9.81);
+}
+
+// contact.dashpot_velocity = predicted on the slider's pairs (Slider::forces): a law that records
+// what the pairs with a slider disk are given. Each gets the slider's angular kick (dt/2) alpha(n)
+// as dwj (push point and centre of mass at the plate middle: alpha = torque of the grains / I),
+// and a non-zero dv; with half_step, none.
+struct SliderPairRecord {
+  double disk_r = -1;
+  std::vector<ss::PairInput> seen;
+};
+SliderPairRecord g_record;
+struct RecordingCundallStrack {
+  ss::CundallStrack cs;
+  void begin(const ss::PairInput& in, ss::PairHistory& h) const { cs.begin(in, h); }
+  void end(ss::PairHistory& h) const { cs.end(h); }
+  ss::PairForce force(const ss::PairInput& in, ss::PairHistory& h, double dt) const {
+    if (dt != 0.0 && std::fabs(in.radj - g_record.disk_r) < 1e-12) g_record.seen.push_back(in);
+    return cs.force(in, h, dt);
+  }
+};
+std::unique_ptr<ss::ContactLaw> make_recording(const ss::ContactParams& p, double friction) {
+  RecordingCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, p.kt_over_kn * p.kn_N_per_m, friction}};
+  return std::make_unique<ss::LawAdapter<RecordingCundallStrack>>(law, "test_recording_slider_pairs");
+}
+SANDSLIDER_REGISTER_LAW("test_recording_slider_pairs", make_recording);
+
+TEST(SliderRun, PredictedDashpotReachesTheSliderPairs) {
+  for (const char* mode : {"predicted", "half_step"}) {
+    ss::Experiment ex(scene({"contact.law=test_recording_slider_pairs", std::string("contact.dashpot_velocity=") + mode}));
+    ex.prepare(bed_opt(), nullptr);
+    ss::Slider& sl = ex.slider();
+    g_record.disk_r = sl.disks()[0].r;
+    ex.world().run(300);  // the drive starts, the slider settles onto the bed
+    const bool pred = std::string(mode) == "predicted";
+    for (int k = 0; k < 20; ++k) {
+      const double kick_omega = 0.5 * ex.world().dt() * (sl.grain_torque / sl.inertia());
+      g_record.seen.clear();
+      ex.world().step();
+      ASSERT_FALSE(g_record.seen.empty()) << "no grain touches the slider";
+      ASSERT_NE(kick_omega, 0.0) << "the grains exert no torque on the slider";
+      int moving = 0;
+      for (const ss::PairInput& in : g_record.seen) {
+        EXPECT_EQ(in.dwj, pred ? kick_omega : 0.0) << mode;
+        moving += in.dvx != 0.0 || in.dvy != 0.0;
+      }
+      if (pred) EXPECT_GT(moving, 0);
+      else EXPECT_EQ(moving, 0);
+    }
+  }
 }
 
 // The slider's state holds its contact list (what snapshots, forces and pick show right after a

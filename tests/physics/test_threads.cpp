@@ -7,10 +7,10 @@ namespace {
 
 using namespace ss_test;
 
-ss::Scene threads_scene(int seed, int threads) {
+ss::Scene threads_scene(int seed, int threads, bool predicted = false) {
   ss::Scene s = ss::parse_scene(
       "[bed]\nlength_mm = 12\nthickness_mm = 2\nseed = " + std::to_string(seed) + "\n[run]\nthreads = " +
-          std::to_string(threads) + "\n",
+          std::to_string(threads) + "\n" + (predicted ? "[contact]\ndashpot_velocity = \"predicted\"\n" : ""),
       "threads");
   return s;
 }
@@ -31,10 +31,10 @@ ss::Scene threads_scene(int seed, int threads) {
 }
 
 // Worlds with 1, 2 and 3 threads from the same deposit, compared every `chunk` steps.
-void expect_same_for_any_thread_count(bool window) {
+void expect_same_for_any_thread_count(bool window, bool predicted = false) {
   std::vector<std::unique_ptr<ss::World>> w;
   for (int threads : {1, 2, 3}) {
-    w.push_back(std::make_unique<ss::World>(threads_scene(6, threads)));
+    w.push_back(std::make_unique<ss::World>(threads_scene(6, threads, predicted)));
     ASSERT_EQ(w.back()->threads(), threads);
     ss::deposit_bed(*w.back());
     if (window) w.back()->region = ss::ActiveRegion{3e-3, 8e-3};
@@ -62,6 +62,8 @@ void expect_same_for_any_thread_count(bool window) {
 TEST(Threads, AnyThreadCountGivesTheSameBits) { expect_same_for_any_thread_count(false); }
 
 TEST(Threads, AnyThreadCountGivesTheSameBitsInAWindow) { expect_same_for_any_thread_count(true); }
+
+TEST(Threads, AnyThreadCountGivesTheSameBitsWithThePredictedDashpot) { expect_same_for_any_thread_count(true, true); }
 
 TEST(Threads, SceneKeyAndClamp) {
   ss::World w(threads_scene(1, 2));
