@@ -13,6 +13,8 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "physics/atomic_file.h"
+
 namespace ss::app {
 
 Progress::Progress(std::string label, bool quiet)
@@ -53,33 +55,7 @@ void Progress::done(const std::string& status) {
   std::cerr << label_ << ": " << status << " (" << hms(elapsed) << ")" << std::endl;
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
-  size_t off = 0;
-  while (off < text.size()) {
-    const ssize_t k = ::write(fd, text.data() + off, text.size() - off);
-    if (k < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
-    }
-    off += static_cast<size_t>(k);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": write failed: " + std::strerror(err));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": rename failed: " + std::strerror(err));
-  }
-}
+void write_text_atomic(const std::string& path, const std::string& text) { ss::write_file_atomic(path, text); }
 
 void make_out_dir(const std::string& dir) {
   namespace fs = std::filesystem;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 
+#include "physics/atomic_file.h"
 #include "physics/recording.h"
 
 namespace ss {
@@ -120,23 +121,12 @@ void emit(std::ostream& os, const std::string& s) {
   os.write(s.data(), static_cast<std::streamsize>(s.size()));
 }
 
-// Writes `text` to path.tmp and renames it over path.
+// Writes `text` through a temporary file renamed over path (physics/atomic_file.h).
 void write_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw ExportError(path + ": cannot write: " + std::strerror(errno));
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw ExportError(path + ": cannot write: " + std::strerror(errno));
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(tmp.c_str());
-    throw ExportError(path + ": cannot write: " + std::strerror(e));
+  try {
+    write_file_atomic(path, text);
+  } catch (const AtomicWriteError& e) {
+    throw ExportError(path + ": cannot write: " + std::strerror(e.err));
   }
 }
 

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <vector>
 
+#include "physics/atomic_file.h"
 #include "physics/world.h"
 
 namespace ss {
@@ -86,18 +87,6 @@ struct Reader {
     return v;
   }
 };
-
-void write_all(int fd, const std::string& data, const std::string& path) {
-  size_t off = 0;
-  while (off < data.size()) {
-    const ssize_t k = ::write(fd, data.data() + off, data.size() - off);
-    if (k < 0) {
-      if (errno == EINTR) continue;
-      throw StateWriteError(path + ": write failed: " + std::strerror(errno));
-    }
-    off += static_cast<size_t>(k);
-  }
-}
 
 std::string read_file(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -289,28 +278,14 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   }
   section("END ", "");
 
-  // The temporary name carries the process id: two processes that save one path at once (two
-  // runs settling the same bed into one cache, as ctest's parallel tests do; a sweep locks its
-  // beds) must not truncate each other's file or rename it away under the other. The last rename
-  // wins, and a bed is the same bytes from either.
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw StateWriteError(path + ": cannot create: " + std::strerror(errno));
+  // physics/atomic_file.h: a temporary name per process, so that two processes saving one path
+  // at once (two runs settling the same bed into one cache, as ctest's parallel tests do; a
+  // sweep locks its beds) do not truncate each other's file. The last rename wins, and a bed is
+  // the same bytes from either.
   try {
-    write_all(fd, out, path);
-    if (::fsync(fd) != 0) throw StateWriteError(path + ": fsync failed: " + std::strerror(errno));
-  } catch (...) {
-    ::close(fd);
-    std::remove(tmp.c_str());
-    throw;
-  }
-  if (::close(fd) != 0) {
-    std::remove(tmp.c_str());
-    throw StateWriteError(path + ": close failed: " + std::strerror(errno));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw StateWriteError(path + ": rename failed: " + std::strerror(errno));
+    write_file_atomic(path, out);
+  } catch (const AtomicWriteError& e) {
+    throw StateWriteError(e.what());
   }
 }
 

@@ -1,6 +1,5 @@
 #include "render/image.h"
 
-#include <fcntl.h>
 #include <dlfcn.h>
 #include <png.h>
 #include <zlib.h>
@@ -15,6 +14,8 @@
 #include <filesystem>
 #include <memory>
 #include <thread>
+
+#include "physics/atomic_file.h"
 
 namespace ss {
 
@@ -337,46 +338,19 @@ void write_png(const std::string& path, const Image& img, const PngWriteOptions&
   } catch (const ImageIoError& e) {
     throw ImageIoError("cannot write PNG '" + path + "': " + e.what());
   }
-  const std::string tmp = path + ".tmp";
-  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail("cannot create '" + tmp + "'", errno);
-  size_t done = 0;
-  while (done < bytes.size()) {
-    ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      int e = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      fail("write to '" + tmp + "' failed after " + std::to_string(done) + " of " +
-               std::to_string(bytes.size()) + " bytes",
-           e);
+  try {
+    ss::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  } catch (const ss::AtomicWriteError& e) {
+    // the temporary file (PATH.tmp.<pid>) is gone by now: the message names the stage only
+    switch (e.stage) {
+      case ss::AtomicWriteError::Create: fail("cannot create a temporary file beside it", e.err); break;
+      case ss::AtomicWriteError::Write:
+        fail("write failed after " + std::to_string(e.written) + " of " + std::to_string(e.total) + " bytes", e.err);
+        break;
+      case ss::AtomicWriteError::Fsync: fail("fsync failed", e.err); break;
+      case ss::AtomicWriteError::Close: fail("close failed", e.err); break;
+      case ss::AtomicWriteError::Rename: fail("rename over it failed", e.err); break;
     }
-    done += static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    int e = errno;
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    fail("fsync of '" + tmp + "' failed", e);
-  }
-  if (::close(fd) != 0) {
-    int e = errno;
-    ::unlink(tmp.c_str());
-    fail("close of '" + tmp + "' failed", e);
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    int e = errno;
-    ::unlink(tmp.c_str());
-    fail("rename of '" + tmp + "' failed", e);
-  }
-  // Make the rename durable; a failure here does not lose the file, so it is not an error.
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  const std::string dir = parent.empty() ? std::string(".") : parent.string();
-  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    (void)::fsync(dfd);
-    ::close(dfd);
   }
 }
 

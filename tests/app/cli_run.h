@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace cli_test {
 
@@ -36,6 +37,16 @@ inline std::filesystem::path fresh_dir(const std::string& room, const std::strin
 }
 
 // The whole file as bytes ("" when it cannot be read).
+// Temporary files a writer of `name` in `dir` would leave (physics/atomic_file.h names them
+// NAME.tmp.<pid> of the writing process, which a test of the CLI does not know).
+inline std::vector<std::string> temps_left(const std::filesystem::path& dir, const std::string& name) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+    if (e.path().filename().string().rfind(name + ".tmp", 0) == 0) out.push_back(e.path().string());
+  return out;
+}
+
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream os;

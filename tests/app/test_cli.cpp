@@ -130,7 +130,7 @@ TEST(Cli, RunWritesSignalsTopographyAndSummary) {
                         "stable", "periodicity"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_NEAR(j["pressure_Pa"].get<double>(), 0.0102e-3 * 9.81 / (8e-3 * 0.5e-3), 1e-6);
-  EXPECT_FALSE(fs::exists(d / "out" / "summary.json.tmp"));
+  EXPECT_TRUE(cli_test::temps_left(d / "out", "summary.json").empty());
 }
 
 }  // namespace

@@ -436,7 +436,7 @@ std::vector<Case> cases() {
                {"out/signals.csv", "File too large"}, copy_tiny_bed, file_size_limit(16 * 1024),
                [](const fs::path& d, const Out&) {
                  EXPECT_FALSE(fs::exists(d / "out" / "signals.csv"));
-                 EXPECT_FALSE(fs::exists(d / "out" / "signals.csv.tmp"));
+                 EXPECT_TRUE(cli_test::temps_left(d / "out", "signals.csv").empty());
                  EXPECT_FALSE(fs::exists(d / "out" / "summary.json"));
                },
                "No summary.json and no half-written signals.csv: the run's result is absent, not wrong."});

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "physics/atomic_file.h"
 #include "physics/export.h"
 #include "physics/recording.h"
 
@@ -332,7 +333,7 @@ TEST(Export, ContactsCsvOfOneFrame) {
     ++k;
   }
   EXPECT_EQ(k, f.contacts.size());
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  EXPECT_FALSE(fs::exists(atomic_temp_name(path)));
   fs::remove_all(dir);
 }
 

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "physics/atomic_file.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;
@@ -47,7 +48,7 @@ TEST(Png, RoundTripWithTextChunks) {
     o.libdeflate = c.libdeflate;
     o.rle = c.rle;
     write_png(p.string(), img, o);
-    EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+    EXPECT_FALSE(fs::exists(ss::atomic_temp_name(p.string())));
     Image back = read_png(p.string());
     ASSERT_EQ(back.width, 37);
     ASSERT_EQ(back.height, 53);
@@ -82,7 +83,7 @@ TEST(Png, AsyncWriterWritesEveryFrameAndReportsErrors) {
   }
   for (int f = 0; f < 5; ++f) {
     const fs::path p = dir / ("f" + std::to_string(f) + ".png");
-    EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+    EXPECT_FALSE(fs::exists(ss::atomic_temp_name(p.string())));
     const Image back = read_png(p.string());
     EXPECT_EQ(back.width, 64 + f);
     EXPECT_EQ(back.rgba, sent[f].rgba);
@@ -141,7 +142,7 @@ TEST(Png, WriteFailureKeepsOldFileAndRemovesTemp) {
   EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
   EXPECT_NE(msg.find("File too large"), std::string::npos) << msg;
   EXPECT_EQ(fs::file_size(p), old_size);
-  EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+  EXPECT_FALSE(fs::exists(ss::atomic_temp_name(p.string())));
 }
 
 TEST(Png, ReadingGarbageIsAnError) {
