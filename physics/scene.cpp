@@ -245,6 +245,8 @@ constexpr std::string_view kGl[] = {"osmesa", "egl"};
 // Index = DashpotVelocity value.
 constexpr std::string_view kDashpotVelocity[] = {"half_step", "predicted"};
 
+constexpr double kPredictedDtLimit = 0.12;
+
 std::string dt_check(double v) {
   if (v > 0.2)
     return "dt_over_tc = " + fmt_num(v) +
@@ -307,7 +309,7 @@ const std::vector<KeyDef>& registry() {
         [](Scene& s) -> double& { return s.contact.friction; }),
       E("contact", "dashpot_velocity",
         "velocity the dashpots see: half_step (v(n+1/2), as LAMMPS; restitution error first order in dt) "
-        "or predicted (v(n+1/2) + dt/2 a(n); second order)",
+        "or predicted (v(n+1/2) + dt/2 a(n); second order; needs run.dt_over_tc <= 0.12)",
         kDashpotVelocity, [](const Scene& s) { return static_cast<int>(s.contact.dashpot_velocity); },
         [](Scene& s, int v) { s.contact.dashpot_velocity = static_cast<DashpotVelocity>(v); }),
 
@@ -730,6 +732,17 @@ struct Loader {
     if (s.bed.settle_max_time_s < s.bed.settle_min_time_s)
       fail_now(key("bed", "settle_max_time_s"),
                "must be >= [bed] settle_min_time_s = " + fmt_num(s.bed.settle_min_time_s, 10));
+
+    // The predicted dashpot (v(n+1/2) + dt/2 a(n)) is explicit in the damping force: one contact
+    // loses stability at 0.41 t_c instead of 0.50 (e_n = 0.5) and 0.19 instead of 0.29 (e_n = 0.1;
+    // bench/dashpot_stability.py), and a bed with several contacts per grain earlier (the
+    // hard-case bed settles at 0.18 t_c, not at 0.199: docs/speed_vs_error.md). 0.12 keeps
+    // t_c/5's margin over the one-contact limit down to e_n = 0.1.
+    if (s.contact.dashpot_velocity == DashpotVelocity::Predicted && s.run.dt_over_tc > kPredictedDtLimit)
+      fail_now(key("run", "dt_over_tc"),
+               "exceeds " + fmt_num(kPredictedDtLimit, 10) +
+                   ", the stability limit of the time step with [contact] dashpot_velocity = \"predicted\" "
+                   "(t_c/5 holds for \"half_step\" only)");
 
     if (s.output.video) {
       if (s.output.width_px % 2)

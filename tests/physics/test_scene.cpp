@@ -312,6 +312,19 @@ TEST(SceneErrors, DtOverTcAboveAFifthRefused) {
   EXPECT_TRUE(mentions(error_of("[run]\ndt_over_tc = 0\n").what(), "must be in (0, 0.2]"));
 }
 
+// The predicted dashpot has a smaller stable range (physics/scene.cpp, cross_check).
+TEST(SceneErrors, DtOverTcAboveTheLimitOfThePredictedDashpotRefused) {
+  const std::string pred = "[contact]\ndashpot_velocity = \"predicted\"\n[run]\n";
+  SceneError e = error_of(pred + "dt_over_tc = 0.15\n");
+  EXPECT_EQ(e.key, "run.dt_over_tc");
+  EXPECT_EQ(e.value, "0.15");
+  EXPECT_TRUE(mentions(e.what(), "exceeds 0.12, the stability limit of the time step with [contact] dashpot_velocity"))
+      << e.what();
+  EXPECT_NO_THROW(parse_scene(pred + "dt_over_tc = 0.12\n", kOrigin));
+  EXPECT_NO_THROW(parse_scene("[run]\ndt_over_tc = 0.15\n", kOrigin));  // half_step: up to 0.2
+  EXPECT_TRUE(mentions(error_of("[contact]\ndashpot_velocity = \"second\"\n").what(), "half_step"));
+}
+
 TEST(SceneErrors, AlphaOf180Refused) {
   SceneError e = error_of("[slider]\nfront_angle_deg = 180\n");
   EXPECT_TRUE(mentions(e.what(), "[slider] front_angle_deg = 180: must be in (0, 180) (deg)"));
