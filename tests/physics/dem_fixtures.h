@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -88,7 +89,9 @@ inline ::testing::AssertionResult same_state(const ss::GrainState& a, const ss::
 inline std::string temp_path(const std::string& stem) {
   const char* dir = std::getenv("TMPDIR");
   const ::testing::TestInfo* t = ::testing::UnitTest::GetInstance()->current_test_info();
-  return std::string(dir && *dir ? dir : "/tmp") + "/sandslider-" + stem + "-" + (t ? t->name() : "x") + "-" +
+  std::string name = t ? t->name() : "x";
+  std::replace(name.begin(), name.end(), '/', '_');  // parametrized tests: "Name/0"
+  return std::string(dir && *dir ? dir : "/tmp") + "/sandslider-" + stem + "-" + name + "-" +
          std::to_string(::getpid()) + ".state";
 }
 

@@ -128,8 +128,13 @@ TEST(Determinism, SameSceneAndSeedGiveBitwiseIdenticalStates) {
   EXPECT_FALSE(same_state(a.grains, c.grains)) << "another seed should give another bed";
 }
 
-TEST(Determinism, SavedStateContinuesBitwiseLikeOneNeverSaved) {
-  const ss::Scene s = falling_scene(5);
+// Under both dashpot choices: the predicted one's kicks are scratch of the step, derived from the
+// saved forces, not state.
+class SavedState : public ::testing::TestWithParam<ss::DashpotVelocity> {};
+
+TEST_P(SavedState, ContinuesBitwiseLikeOneNeverSaved) {
+  ss::Scene s = falling_scene(5);
+  s.contact.dashpot_velocity = GetParam();
   ss::World a(s);
   ss::deposit_bed(a);
   a.init();
@@ -156,6 +161,9 @@ TEST(Determinism, SavedStateContinuesBitwiseLikeOneNeverSaved) {
     ASSERT_TRUE(ha.sx == hb.sx && ha.sy == hb.sy && ha.touching == hb.touching) << "history " << k;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Determinism, SavedState,
+                         ::testing::Values(ss::DashpotVelocity::HalfStep, ss::DashpotVelocity::Predicted));
 
 // A state file holding one section twice is refused: a second grain section could change the
 // grain count the histories before it were checked against.
