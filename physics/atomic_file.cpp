@@ -20,9 +20,8 @@ const char* AtomicWriteError::phrase(Stage s) {
   return "failed";
 }
 
-AtomicWriteError::AtomicWriteError(Stage s, std::string p, std::string t, int e, size_t w, size_t n)
-    : std::runtime_error(p + ": " + phrase(s) + ": " + std::strerror(e)),
-      stage(s), path(std::move(p)), tmp(std::move(t)), err(e), written(w), total(n) {}
+AtomicWriteError::AtomicWriteError(Stage s, const std::string& path, int e, size_t w, size_t n)
+    : std::runtime_error(path + ": " + phrase(s) + ": " + std::strerror(e)), stage(s), err(e), written(w), total(n) {}
 
 std::string atomic_temp_name(const std::string& path) { return path + ".tmp." + std::to_string(::getpid()); }
 
@@ -30,10 +29,10 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
   const std::string tmp = atomic_temp_name(path);
   auto fail = [&](AtomicWriteError::Stage s, int e, size_t written) {
     ::unlink(tmp.c_str());
-    throw AtomicWriteError(s, path, tmp, e, written, bytes.size());
+    throw AtomicWriteError(s, path, e, written, bytes.size());
   };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw AtomicWriteError(AtomicWriteError::Create, path, tmp, errno, 0, bytes.size());
+  if (fd < 0) throw AtomicWriteError(AtomicWriteError::Create, path, errno, 0, bytes.size());
   size_t off = 0;
   while (off < bytes.size()) {
     const ssize_t k = ::write(fd, bytes.data() + off, bytes.size() - off);

@@ -15,10 +15,9 @@ namespace ss {
 struct AtomicWriteError : std::runtime_error {
   enum Stage { Create, Write, Fsync, Close, Rename };
   Stage stage;
-  std::string path, tmp;
   int err;                  // errno
-  size_t written, total;    // bytes written to tmp before the failure, bytes asked
-  AtomicWriteError(Stage s, std::string p, std::string t, int e, size_t w, size_t n);
+  size_t written, total;    // bytes written to the temporary file before the failure, bytes asked
+  AtomicWriteError(Stage s, const std::string& path, int e, size_t w, size_t n);
   // "cannot create", "write failed", "fsync failed", "close failed", "rename failed"
   static const char* phrase(Stage s);
 };
