@@ -151,12 +151,11 @@ struct CundallStrack {
     const int n = b.n;
     const double kn_ = kn, kt_ = kt, mu_ = mu;
     for (int l = 0; l < n; ++l) {
-      const Core c = Pred ? core<Update, true>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l], b.vry[l],
-                                               b.wi[l], b.wj[l], b.dvx[l], b.dvy[l], b.dwi[l], b.dwj[l], b.sx[l],
-                                               b.sy[l], b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt)
-                          : core<Update, false>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l],
-                                                b.vry[l], b.wi[l], b.wj[l], 0.0, 0.0, 0.0, 0.0, b.sx[l], b.sy[l],
-                                                b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt);
+      // without Pred the block's dv lanes are not gathered: pass zeros, which core() does not read
+      const Core c = core<Update, Pred>(b.dx[l], b.dy[l], b.rsq[l], b.radi[l], b.radj[l], b.vrx[l], b.vry[l], b.wi[l],
+                                        b.wj[l], Pred ? b.dvx[l] : 0.0, Pred ? b.dvy[l] : 0.0,
+                                        Pred ? b.dwi[l] : 0.0, Pred ? b.dwj[l] : 0.0, b.sx[l], b.sy[l],
+                                        b.eta_n[l], b.eta_t[l], kn_, kt_, mu_, dt);
       b.fx[l] = b.dx[l] * c.ccel + c.fs1;
       b.fy[l] = b.dy[l] * c.ccel + c.fs2;
       b.tor[l] = c.rinv * (b.dx[l] * c.fs2 - b.dy[l] * c.fs1);

@@ -314,6 +314,7 @@ void World::step() {
   const double jump2 = jump * jump;
   const double lim2 = neighbors.displacement_check_limit2(g);
   int too_fast = 0, moved = 0;
+  // a loaded state replaces the grains without init(): its predictor arrays start empty
   if (predict_ && g.pvx.size() != g.size()) reset_predictor();
   auto drift = [&](const std::vector<uint32_t>& part, int& fast, int& far) {
     const double* xr = neighbors.x_ref.data();
