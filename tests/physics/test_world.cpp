@@ -109,6 +109,15 @@ ss::Scene falling_scene(int seed) {
                          "determinism");
 }
 
+// A world of scene s, its bed deposited and run `steps` steps: the start of the state-file tests.
+std::unique_ptr<ss::World> fallen_world(const ss::Scene& s, int steps) {
+  auto w = std::make_unique<ss::World>(s);
+  ss::deposit_bed(*w);
+  w->init();
+  w->run(static_cast<uint64_t>(steps));
+  return w;
+}
+
 TEST(Determinism, SameSceneAndSeedGiveBitwiseIdenticalStates) {
   ss::World a(falling_scene(7)), b(falling_scene(7)), c(falling_scene(8));
   for (ss::World* w : {&a, &b, &c}) {
@@ -135,10 +144,8 @@ class SavedState : public ::testing::TestWithParam<ss::DashpotVelocity> {};
 TEST_P(SavedState, ContinuesBitwiseLikeOneNeverSaved) {
   ss::Scene s = falling_scene(5);
   s.contact.dashpot_velocity = GetParam();
-  ss::World a(s);
-  ss::deposit_bed(a);
-  a.init();
-  a.run(6000);  // grains still falling
+  const auto fallen = fallen_world(s, 6000);  // grains still falling
+  ss::World& a = *fallen;
   const std::string file = temp_path("continue");
   ss::save_state(a, file, {{"kind", "test"}});
   ss::World b(s);
@@ -169,10 +176,8 @@ INSTANTIATE_TEST_SUITE_P(Determinism, SavedState,
 // grain count the histories before it were checked against.
 TEST(Determinism, StateWithASectionTwiceIsRefused) {
   const ss::Scene s = falling_scene(5);
-  ss::World a(s);
-  ss::deposit_bed(a);
-  a.init();
-  a.run(200);
+  const auto fallen = fallen_world(s, 200);
+  ss::World& a = *fallen;
   const std::string file = temp_path("twice");
   ss::save_state(a, file, {{"kind", "test"}});
   std::ifstream in(file, std::ios::binary);
@@ -203,10 +208,8 @@ TEST(Determinism, StateWithASectionTwiceIsRefused) {
 // away from under the other ("rename failed") or truncated it mid-write.
 TEST(Determinism, TwoProcessesSavingOnePathAtOnceBothSucceed) {
   const ss::Scene s = falling_scene(5);
-  ss::World a(s);
-  ss::deposit_bed(a);
-  a.init();
-  a.run(200);
+  const auto fallen = fallen_world(s, 200);
+  ss::World& a = *fallen;
   const std::string file = temp_path("two_writers");
   pid_t kids[2];
   for (pid_t& k : kids) {
