@@ -477,7 +477,8 @@ std::string make_figure(const FigureOptions& opt) {
     img.set_text("Title", title);
     img.set_text("Source", fs::absolute(in).lexically_normal().string());
     std::remove(tmp.c_str());
-    PngWriteOptions po;
+    PngWriteOptions po;  // a figure is written once: zlib's smallest
+    po.frame_deflate = false;
     po.zlib_level = 9;
     try {
       write_png(out, img, po);

@@ -159,16 +159,18 @@ int bench_render(int grains, int width, int height, int frames, std::ostream& ou
     struct Variant {
       const char* name;
       int threads;
-      bool libdeflate, rle;
+      bool libdeflate, rle, frame = false;
     };
-    for (const Variant& v : {Variant{"zlib level 1, strips in parallel (write_png's default)", 0, false, false},
+    for (const Variant& v : {Variant{"frame_deflate, one thread (the default)", 1, false, false, true},
+                             Variant{"zlib level 1, strips in parallel", 0, false, false},
                              Variant{"zlib level 1, one thread", 1, false, false},
-                             Variant{"libdeflate level 2, one thread (AsyncPngWriter's default)", 1, true, false},
+                             Variant{"libdeflate level 2, one thread", 1, true, false},
                              Variant{"zlib level 1 Z_RLE, strips in parallel", 0, false, true}}) {
       PngWriteOptions po;
       po.threads = v.threads;
       po.libdeflate = v.libdeflate;
       po.rle = v.rle;
+      po.frame_deflate = v.frame;
       std::vector<uint8_t> bytes;
       double best = 1e300;
       for (int rep = 0; rep < 3; ++rep) {

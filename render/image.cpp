@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "physics/atomic_file.h"
+#include "render/frame_deflate.h"
 
 namespace ss {
 
@@ -251,8 +252,8 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
   }
   bool ok;
   const LibdeflateApi& ld = LibdeflateApi::get();
-  const bool use_libdeflate = threads == 1 && opt.libdeflate && !opt.rle && level >= 1 && ld.ok;
-  if ((threads > 1 && z.ok) || use_libdeflate) {
+  const bool use_libdeflate = !opt.frame_deflate && threads == 1 && opt.libdeflate && !opt.rle && level >= 1 && ld.ok;
+  if (opt.frame_deflate || (threads > 1 && z.ok) || use_libdeflate) {
     // Filter type 0 (none) on every row: the frames are flat colours, which deflate matches
     // better unfiltered (3.3 MB against 4.1 MB with SUB for the 20 000-grain bench frame).
     const int bpp = opaque ? 3 : 4;
@@ -270,6 +271,14 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
       } else {
         std::memcpy(d, src, static_cast<size_t>(img.width) * 4);
       }
+    }
+    if (opt.frame_deflate) {
+      thread_local std::vector<uint8_t> zbuf;
+      frame_deflate(raw.data(), raw.size(), row_bytes, bpp, zbuf);
+      ok = write_chunks_core(png, info, &img, opaque, &out, &texts, &zbuf);
+      png_destroy_write_struct(&png, &info);
+      if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
+      return;
     }
     if (use_libdeflate) {
       thread_local LibdeflateCompressor comp;
@@ -354,15 +363,7 @@ void write_png(const std::string& path, const Image& img, const PngWriteOptions&
   }
 }
 
-namespace {
-PngWriteOptions one_thread() {
-  PngWriteOptions o;
-  o.threads = 1;
-  return o;
-}
-}  // namespace
-
-AsyncPngWriter::AsyncPngWriter() : AsyncPngWriter(one_thread()) {}
+AsyncPngWriter::AsyncPngWriter() : AsyncPngWriter(PngWriteOptions{}) {}
 AsyncPngWriter::AsyncPngWriter(const PngWriteOptions& opt) : opt_(opt), thread_([this] { loop(); }) {}
 
 AsyncPngWriter::~AsyncPngWriter() {

@@ -45,9 +45,15 @@ struct ImageIoError : std::runtime_error {
 };
 
 struct PngWriteOptions {
+  // Our own encoder for rendered frames (render/frame_deflate.h: a greedy match at three places
+  // only, one dynamic Huffman block per strip of rows), in one thread; the fields below are then
+  // ignored. On the 38 PNGs of docs/img 0.95x the bytes of zlib level 1 for 0.45x its CPU, on the
+  // 20 000-grain bench frame libdeflate level 2's size for 60 % of its CPU (docs/rendering.md,
+  // "Speed"). false: zlib or libdeflate, as below (figures that want zlib level 9, A/B runs).
+  bool frame_deflate = true;
   int zlib_level = 1;        // 0..9; 1 is ~3x faster than zlib's default 6, and on our frames
                              // (flat colours, no filter) no bigger
-  bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster)
+  bool drop_alpha = true;    // write RGB when every alpha is 255 (smaller, faster); all encoders
   // Deflate in this many threads (strips of rows, each its own deflate stream ended by a sync
   // flush, joined into one zlib stream as pigz does; libpng writes the chunks). 0 = the number of
   // cores (at most 4); 1 = one thread: libdeflate when it is installed (see below), else
@@ -83,7 +89,7 @@ void write_png(const std::string& path, const Image& img, const PngWriteOptions&
 // Files are complete or absent (write_png's atomicity); finish() returns when all are on disk.
 class AsyncPngWriter {
  public:
-  AsyncPngWriter();  // encodes in one thread (libdeflate if installed): the overlap is the parallelism
+  AsyncPngWriter();  // default options (frame_deflate, one thread): the overlap is the parallelism
   explicit AsyncPngWriter(const PngWriteOptions& opt);
   ~AsyncPngWriter();  // waits for the pending frame; an error not reported by then is dropped
   AsyncPngWriter(const AsyncPngWriter&) = delete;

@@ -10,7 +10,7 @@ foreach(room physics render app)
     sandslider_link_physics_whole(test_${room})
     target_compile_definitions(test_${room} PRIVATE
       SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>"
-      SANDSLIDER_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+      SANDSLIDER_DOC_IMG="${CMAKE_SOURCE_DIR}/docs/img")
     add_dependencies(test_${room} sandslider)
     gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()

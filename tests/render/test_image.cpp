@@ -30,13 +30,15 @@ Image pattern(int w, int h, bool alpha) {
 TEST(Png, RoundTripWithTextChunks) {
   struct Coder {
     int threads;
-    bool libdeflate, rle;
+    bool libdeflate, rle, frame = false;
   };
-  // 1 thread: libdeflate (if installed) or libpng's deflate; 2, 3: zlib strips deflated in parallel
-  for (const Coder c : {Coder{1, true, false}, Coder{1, false, false}, Coder{1, false, true}, Coder{2, true, false},
-                        Coder{3, true, false}, Coder{2, true, true}})
+  // frame_deflate (the default); 1 thread: libdeflate (if installed) or libpng's deflate; 2, 3:
+  // zlib strips deflated in parallel
+  for (const Coder c : {Coder{1, false, false, true}, Coder{1, true, false}, Coder{1, false, false}, Coder{1, false, true},
+                        Coder{2, true, false}, Coder{3, true, false}, Coder{2, true, true}})
   for (bool alpha : {false, true}) {
-    SCOPED_TRACE("threads " + std::to_string(c.threads) + (c.libdeflate ? " libdeflate" : "") + (c.rle ? " rle" : ""));
+    SCOPED_TRACE("threads " + std::to_string(c.threads) + (c.libdeflate ? " libdeflate" : "") + (c.rle ? " rle" : "") +
+                 (c.frame ? " frame_deflate" : ""));
     Image img = pattern(37, 53, alpha);  // odd width: no row padding assumptions
     img.set_text("scene", "unit test");
     img.set_text("time_s", "0.125");
@@ -47,6 +49,7 @@ TEST(Png, RoundTripWithTextChunks) {
     o.threads = c.threads;
     o.libdeflate = c.libdeflate;
     o.rle = c.rle;
+    o.frame_deflate = c.frame;
     write_png(p.string(), img, o);
     EXPECT_FALSE(fs::exists(ss::atomic_temp_name(p.string())));
     Image back = read_png(p.string());

@@ -1,0 +1,27 @@
+// A deflate (RFC 1950/1951) encoder made for rendered frames: flat colours with antialiased edges.
+//
+// General encoders (zlib, libdeflate) search hash chains for the best of many earlier matches.
+// On our frames most useful matches are at one of three places: the pixel before (inside a disk,
+// the background), the pixel above (vertical edges, the rest of the background), or the last
+// place the same three bytes were seen (the grain before, drawn alike). This encoder tries those
+// three only, takes the longest greedily, searches only at pixel starts inside runs of literals,
+// and codes the result with one dynamic Huffman block per 256 KiB strip of rows. On our frames it
+// gives zlib level 1's size for about 40 % of its CPU (docs/rendering.md, "Speed"). The output is
+// plain zlib: any PNG reader decodes it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace ss {
+
+// Appends to out the zlib stream (header, deflate blocks, Adler-32) of raw[0, n): PNG scanlines of
+// row_bytes bytes each (filter byte included), bpp bytes per pixel (1..8). n must be a multiple of
+// row_bytes. out's memory is reused when it is large enough.
+void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std::vector<uint8_t>& out);
+
+// Adler-32 of data (RFC 1950), starting from adler (1 for a fresh stream).
+uint32_t adler32_of(const uint8_t* data, size_t n, uint32_t adler = 1);
+
+}  // namespace ss
