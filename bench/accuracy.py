@@ -32,7 +32,9 @@ realizations of the same chaotic run; column `in_spread_wide`).
 
 Python 3 stdlib only; the plot is made by gnuplot (pngcairo) when it is on PATH.
 """
-import argparse, csv, json, os, shlex, shutil, subprocess, sys, time
+import argparse, csv, json, os, shutil, subprocess, sys, time
+
+from timing import timed  # bench/timing.py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -59,9 +61,11 @@ LADDER = [
     # difference of the two (the rest phase and the start cancel); not compared for error
     ("faithful_20mm", "cost", ["run.distance_mm=20"], "assets/scenes/faithful.toml"),
     ("faithful_50mm", "cost", ["run.distance_mm=50"], "assets/scenes/faithful.toml"),
+    # and over its whole 360 mm: the measured speed-up of fast over faithful, and faithful's own wake
+    ("faithful",  "cost", [], "assets/scenes/faithful.toml"),
 ]
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
-OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
+OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "faithful", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
 
 COLUMNS = ["label", "lever", "set", "wall_s", "cpu_s", "bed_wall_s", "bed_cpu_s", "cpu_per_mm_s",
            "steps", "active_grains_mean", "grain_steps_per_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
@@ -78,18 +82,6 @@ def fmt(x, spec="%.4g"):
     if isinstance(x, (int, float)):
         return spec % x
     return str(x)
-
-
-def timed(cmd, log):
-    """Run cmd, return (exit code, wall s, CPU s of the child: user + sys)."""
-    t0 = time.monotonic()
-    with open(log, "ab") as lf:
-        lf.write(("$ " + " ".join(shlex.quote(c) for c in cmd) + "\n").encode())
-        lf.flush()
-        p = subprocess.Popen(cmd, stdout=lf, stderr=lf)
-        _, status, ru = os.wait4(p.pid, 0)
-    p.returncode = os.waitstatus_to_exitcode(status)
-    return p.returncode, time.monotonic() - t0, ru.ru_utime + ru.ru_stime
 
 
 def overlap_stats(path):
