@@ -3,7 +3,7 @@
 
     python3 bench/track_speed.py [--bin build/sandslider] [--out DIR] [--cache DIR]
                                  [--scene assets/scenes/paper_fig2b.toml] [--short-mm 40] [--long-mm 120]
-                                 [--bed-mm 1150] [--no-demo]
+                                 [--bed-mm 1150] [--threads 1] [--no-demo]
 
 Targets: one metre of Fig. 2(b) track at the paper's parameters (k_N = 1e3 N/m, dt = t_c/20,
 v = 40 mm/s; the scene as shipped) in under one hour on this 2-core machine, and the demo
@@ -21,7 +21,7 @@ What it does:
    against 3 855 over 60 mm, so the extrapolation is ~10 % low; docs/paper_reproduction.md);
 3. runs the demo whole, as the README's main job does (frames and video), and times it.
 
-The last stdout line: fig2b_wall_s_per_m=W fig2b_cpu_s_per_m=C fig2b_target_s_per_m=3600
+The last stdout line: fig2b_wall_s_per_m=W fig2b_cpu_s_per_m=C fig2b_target_s_per_m=3600 threads=N
 demo_wall_s=D demo_target_s=300 load_average=A (1-minute load average before the first run).
 Machines are shared: run it on an idle box for the target, and read wall against CPU.
 Python 3 stdlib only.
@@ -59,10 +59,14 @@ def main():
     ap.add_argument("--long-mm", type=float, default=120.0)
     ap.add_argument("--bed-mm", type=float, default=1150.0,
                     help="the bed of docs/paper_reproduction.md's whole-metre run, so these runs are its first mm")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="run.threads of the Fig. 2b runs (the engine's force loop and integration on N threads)")
     ap.add_argument("--no-demo", action="store_true")
     a = ap.parse_args()
     if not (0 < a.short_mm < a.long_mm):
         ap.error("--short-mm %g, --long-mm %g: need 0 < short < long" % (a.short_mm, a.long_mm))
+    if a.threads < 1:
+        ap.error("--threads %d: must be at least 1" % a.threads)
     if not os.access(a.bin, os.X_OK):
         ap.error("--bin %s: not an executable (build first: cmake --build build)" % a.bin)
     os.makedirs(a.out, exist_ok=True)
@@ -70,8 +74,8 @@ def main():
     cache = ["--cache", a.cache] if a.cache else []
     bed_set = ["--set", "bed.length_mm=%g" % a.bed_mm]
     load0 = load_average()
-    print("track_speed: %s, bed %g mm, %g and %g mm of track; load average %.2f on %d cores"
-          % (os.path.relpath(a.scene, ROOT), a.bed_mm, a.short_mm, a.long_mm, load0, os.cpu_count() or 0),
+    print("track_speed: %s, bed %g mm, %g and %g mm of track, %d thread(s); load average %.2f on %d cores"
+          % (os.path.relpath(a.scene, ROOT), a.bed_mm, a.short_mm, a.long_mm, a.threads, load0, os.cpu_count() or 0),
           flush=True)
 
     rc, bw, bc = timed([a.bin, "bed", a.scene, "-q", "--out", os.path.join(a.out, "bed")] + cache + bed_set, log)
@@ -81,8 +85,9 @@ def main():
 
     res = {}
     for name, mm in (("short", a.short_mm), ("long", a.long_mm)):
-        d = os.path.join(a.out, "fig2b_%gmm" % mm)
-        cmd = [a.bin, "run", a.scene, "-q", "--out", d] + cache + bed_set + ["--set", "run.distance_mm=%g" % mm]
+        d = os.path.join(a.out, "fig2b_%gmm_%dthread" % (mm, a.threads))
+        cmd = [a.bin, "run", a.scene, "-q", "--out", d] + cache + bed_set + [
+            "--set", "run.distance_mm=%g" % mm, "--set", "run.threads=%d" % a.threads]
         rc, w, c = timed(cmd, log)
         if rc != 0:
             sys.exit("track_speed: the %g mm run failed (exit %d), see %s" % (mm, rc, log))
@@ -108,8 +113,8 @@ def main():
               % (os.path.relpath(a.demo_scene, ROOT), frames,
                  ", video" if any(f.endswith(".mp4") for f in os.listdir(d)) else "",
                  demo_w, demo_c, "met" if demo_w < 300 else "NOT met"), flush=True)
-    print("fig2b_wall_s_per_m=%.0f fig2b_cpu_s_per_m=%.0f fig2b_target_s_per_m=3600 demo_wall_s=%.0f "
-          "demo_target_s=300 load_average=%.2f" % (wall_m, cpu_m, demo_w, load0))
+    print("fig2b_wall_s_per_m=%.0f fig2b_cpu_s_per_m=%.0f fig2b_target_s_per_m=3600 threads=%d demo_wall_s=%.0f "
+          "demo_target_s=300 load_average=%.2f" % (wall_m, cpu_m, a.threads, demo_w, load0))
 
 
 if __name__ == "__main__":
