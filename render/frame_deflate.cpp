@@ -181,7 +181,7 @@ void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std:
   const uint32_t up = row_bytes <= 32768 ? static_cast<uint32_t>(row_bytes) : 0;  // 0: beyond the window
 
   const size_t rows_per_block = std::max<size_t>(1, (size_t{256} << 10) / std::max<size_t>(row_bytes, 1));
-  const size_t block_bytes = rows_per_block * row_bytes;
+  const size_t block_bytes = std::max<size_t>(rows_per_block * row_bytes, 1);
   thread_local std::vector<uint32_t> tokens;
   // Only grows, and is not zero-filled: fresh memory costs a page fault per 4 KiB touched here,
   // and the bound below is twice the input while a frame needs about half of it.
