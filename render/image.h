@@ -45,7 +45,7 @@ struct ImageIoError : std::runtime_error {
 };
 
 struct PngWriteOptions {
-  // Our own encoder for rendered frames (render/frame_deflate.h: a greedy match at three places
+  // Our own encoder for rendered frames (render/frame_deflate.h: a greedy match at four places
   // only, one dynamic Huffman block per strip of rows), in one thread; the fields below are then
   // ignored. On the 38 PNGs of docs/img 0.95x the bytes of zlib level 1 for 0.45x its CPU, on the
   // 20 000-grain bench frame libdeflate level 2's size for 60 % of its CPU (docs/rendering.md,
