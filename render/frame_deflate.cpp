@@ -1,5 +1,7 @@
 #include "render/frame_deflate.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -102,6 +104,12 @@ void huffman_lengths(const uint32_t* freq, int n, int max_bits, uint8_t* len) {
     for (int c = 0; c < count[b]; ++c) len[sym[i++]] = static_cast<uint8_t>(b);
 }
 
+// Complete codes need two symbols in an alphabet with a non-zero frequency: give the first unused
+// of symbols 0 and 1 a count of one (an unused symbol costs nothing but its length in the header).
+void ensure_two_symbols(uint32_t* freq, int n) {
+  while (std::count_if(freq, freq + n, [](uint32_t f) { return f != 0; }) < 2) ++freq[freq[0] ? 1 : 0];
+}
+
 // Canonical codes (3.2.2), bit-reversed because deflate sends Huffman codes from their top bit
 // into a stream filled from the low bit.
 void canonical_codes(const uint8_t* len, int n, uint32_t* code) {
@@ -160,22 +168,6 @@ inline uint32_t match_length(const uint8_t* a, const uint8_t* b, uint32_t max) {
 
 }  // namespace
 
-uint32_t adler32_of(const uint8_t* data, size_t n, uint32_t adler) {
-  uint32_t a = adler & 0xffff, b = adler >> 16;
-  while (n) {
-    const size_t k = std::min<size_t>(n, 5552);  // the most bytes before b can overflow 32 bits
-    for (size_t i = 0; i < k; ++i) {
-      a += data[i];
-      b += a;
-    }
-    a %= 65521;
-    b %= 65521;
-    data += k;
-    n -= k;
-  }
-  return b << 16 | a;
-}
-
 void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std::vector<uint8_t>& out) {
   const uint32_t back = static_cast<uint32_t>(bpp);
   const uint32_t up = row_bytes <= 32768 ? static_cast<uint32_t>(row_bytes) : 0;  // 0: beyond the window
@@ -216,7 +208,7 @@ void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std:
     for (size_t i = pos; i < end;) {
       const uint32_t max = static_cast<uint32_t>(std::min<size_t>(kMaxMatch, end - i));
       uint32_t best = 0, best_d = 0;
-      if (max >= 4 && i + 4 <= n) {
+      if (max >= 4) {  // the 4-byte loads below stay inside the block
         const uint8_t* a = raw + i;
         const uint32_t x = load32(a);
         // one pixel back and one row up: 3 bytes are a match worth taking
@@ -267,9 +259,8 @@ void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std:
       }
     }
     ++lfreq[256];  // end of block
-    // Complete codes need two symbols in each alphabet; unused ones cost nothing but a length.
-    if (std::count_if(lfreq, lfreq + 286, [](uint32_t f) { return f != 0; }) < 2) ++lfreq[lfreq[0] ? 1 : 0];
-    while (std::count_if(dfreq, dfreq + 30, [](uint32_t f) { return f != 0; }) < 2) ++dfreq[dfreq[0] ? 1 : 0];
+    ensure_two_symbols(lfreq, 286);
+    ensure_two_symbols(dfreq, 30);
     huffman_lengths(lfreq, 286, 15, llen);
     huffman_lengths(dfreq, 30, 15, dlen);
     canonical_codes(llen, 286, lcode);
@@ -307,7 +298,7 @@ void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std:
         while (run-- > 0) emit(v, 0);
       }
     }
-    if (std::count_if(cfreq, cfreq + 19, [](uint32_t f) { return f != 0; }) < 2) ++cfreq[cfreq[0] ? 1 : 0];
+    ensure_two_symbols(cfreq, 19);
     uint8_t clen[19];
     uint32_t ccode[19];
     huffman_lengths(cfreq, 19, 7, clen);
@@ -353,7 +344,7 @@ void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std:
     pos = end;
   } while (pos < n);
   bw.align();
-  const uint32_t adler = adler32_of(raw, n);
+  const uint32_t adler = static_cast<uint32_t>(adler32_z(1, raw, n));
   for (int b = 3; b >= 0; --b) *bw.p++ = static_cast<uint8_t>(adler >> (8 * b));
   // Headroom, so that frames a little larger than the last do not reallocate (and fault in)
   // the caller's buffer each time.

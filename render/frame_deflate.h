@@ -21,7 +21,4 @@ namespace ss {
 // row_bytes. out's memory is reused when it is large enough.
 void frame_deflate(const uint8_t* raw, size_t n, size_t row_bytes, int bpp, std::vector<uint8_t>& out);
 
-// Adler-32 of data (RFC 1950), starting from adler (1 for a fresh stream).
-uint32_t adler32_of(const uint8_t* data, size_t n, uint32_t adler = 1);
-
 }  // namespace ss

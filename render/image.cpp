@@ -272,28 +272,24 @@ void encode_png(const Image& img, const PngWriteOptions& opt, std::vector<uint8_
         std::memcpy(d, src, static_cast<size_t>(img.width) * 4);
       }
     }
-    if (opt.frame_deflate) {
+    if (opt.frame_deflate || use_libdeflate) {  // one-thread encoders of the whole buffer
       thread_local std::vector<uint8_t> zbuf;
-      frame_deflate(raw.data(), raw.size(), row_bytes, bpp, zbuf);
-      ok = write_chunks_core(png, info, &img, opaque, &out, &texts, &zbuf);
-      png_destroy_write_struct(&png, &info);
-      if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);
-      return;
-    }
-    if (use_libdeflate) {
-      thread_local LibdeflateCompressor comp;
-      thread_local std::vector<uint8_t> zbuf;
-      void* c = comp.get(std::min(level + 1, 12));
-      size_t n = 0;
-      if (c) {
-        zbuf.resize(ld.zlib_bound(c, raw.size()));
-        n = ld.zlib_compress(c, raw.data(), raw.size(), zbuf.data(), zbuf.size());
+      if (opt.frame_deflate) {
+        frame_deflate(raw.data(), raw.size(), row_bytes, bpp, zbuf);
+      } else {
+        thread_local LibdeflateCompressor comp;
+        void* c = comp.get(std::min(level + 1, 12));
+        size_t n = 0;
+        if (c) {
+          zbuf.resize(ld.zlib_bound(c, raw.size()));
+          n = ld.zlib_compress(c, raw.data(), raw.size(), zbuf.data(), zbuf.size());
+        }
+        if (n == 0) {
+          png_destroy_write_struct(&png, &info);
+          throw ImageIoError("cannot encode PNG: libdeflate failed");
+        }
+        zbuf.resize(n);
       }
-      if (n == 0) {
-        png_destroy_write_struct(&png, &info);
-        throw ImageIoError("cannot encode PNG: libdeflate failed");
-      }
-      zbuf.resize(n);
       ok = write_chunks_core(png, info, &img, opaque, &out, &texts, &zbuf);
       png_destroy_write_struct(&png, &info);
       if (!ok) throw ImageIoError("cannot encode PNG: " + err.message);

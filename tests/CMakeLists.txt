@@ -9,8 +9,7 @@ foreach(room physics render app)
     target_link_libraries(test_${room} PRIVATE sandslider_render GTest::gtest GTest::gtest_main)
     sandslider_link_physics_whole(test_${room})
     target_compile_definitions(test_${room} PRIVATE
-      SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>"
-      SANDSLIDER_DOC_IMG="${CMAKE_SOURCE_DIR}/docs/img")
+      SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>")
     add_dependencies(test_${room} sandslider)
     gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()

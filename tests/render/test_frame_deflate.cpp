@@ -58,11 +58,19 @@ std::vector<uint8_t> disk_frame(int w, int h, int bpp, double r_px, unsigned see
 
 }  // namespace
 
-TEST(FrameDeflate, Adler32KnownValues) {
-  const char* s = "Wikipedia";
-  EXPECT_EQ(adler32_of(reinterpret_cast<const uint8_t*>(s), 9), 0x11E60398u);
+// The stream ends with the Adler-32 of the input, big-endian (RFC 1950).
+TEST(FrameDeflate, StreamEndsWithTheAdler32OfTheInput) {
+  auto trailer = [](const std::vector<uint8_t>& z) {
+    const size_t k = z.size() - 4;
+    return uint32_t{z[k]} << 24 | uint32_t{z[k + 1]} << 16 | uint32_t{z[k + 2]} << 8 | z[k + 3];
+  };
+  const std::string s = "Wikipedia";  // one "row" of 9 = 1 + 2 x 4 bytes, as far as the encoder knows
+  std::vector<uint8_t> z;
+  frame_deflate(reinterpret_cast<const uint8_t*>(s.data()), 9, 9, 4, z);
+  EXPECT_EQ(trailer(z), 0x11E60398u);
   std::vector<uint8_t> ff(1000000, 0xff);  // many 5552-byte rounds of the modulo
-  EXPECT_EQ(adler32_of(ff.data(), ff.size()), adler32(1, ff.data(), static_cast<uInt>(ff.size())));
+  frame_deflate(ff.data(), ff.size(), 1000, 3, z);
+  EXPECT_EQ(trailer(z), adler32(1, ff.data(), static_cast<uInt>(ff.size())));
 }
 
 TEST(FrameDeflate, EveryInputShapeRoundTrips) {
@@ -94,7 +102,7 @@ TEST(FrameDeflate, EveryInputShapeRoundTrips) {
 TEST(FrameDeflate, CompressesOurFramesAsWellAsZlibLevel1) {
   for (const char* name : {"render_forces.png", "gallery_fig1d_heap.png", "teaching_00540.png"}) {
     SCOPED_TRACE(name);
-    const Image img = read_png(std::string(SANDSLIDER_DOC_IMG) + "/" + name);
+    const Image img = read_png(std::string(SANDSLIDER_SOURCE_DIR) + "/docs/img/" + name);
     const std::vector<uint8_t> raw = scanlines(img.width, img.height, 3, [&](int x, int y, int c) {
       return img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + c];
     });
