@@ -9,14 +9,15 @@
 // arithmetic is LAMMPS's; with `predicted` they see the estimate of v(n+1), while the tangential
 // spring still advances with v(n+1/2) (the midpoint rule of its displacement).
 //
-// Two paths, the same bits: force() for one pair (walls, tools, and the exact cone test), and
-// force_block() for the pair loop (pair_loop.h), which runs the shared arithmetic (core()) over a
-// block of pairs without branches, so that the compiler vectorizes it, and hands the few pairs
-// near or on the Coulomb cone to force().
+// Two paths, the same bits: force() for one pair (walls, tools), and force_block() for the pair
+// loop (pair_loop.h), which runs the shared arithmetic (core()) over a block of pairs without
+// branches, so that the compiler vectorizes it (with AVX2 where the CPU has it, physics/isa.h),
+// then the Coulomb cap (cap(), the exact cone test) on the few pairs near or on the cone.
 #pragma once
 
 #include <cmath>
 
+#include "physics/isa.h"
 #include "physics/pair_loop.h"
 
 namespace ss {
@@ -101,39 +102,42 @@ struct CundallStrack {
                               in.dwi, in.dwj, h.sx, h.sy, h.eta_n, h.eta_t, kn, kt, mu, dt);
   }
 
+  // LAMMPS's Coulomb cap, on core()'s values: when |F_t| > fnmax the spring (sx, sy) is
+  // rescaled so that the force sits on the cone. LAMMPS's test is sqrt(fs1^2 + fs2^2) > fnmax;
+  // the sqrt is taken only for pairs near the cone. shrmag2: |s|^2 after the increment, before
+  // the projection (LAMMPS's shrmag, only compared with zero; sqrt(a) == 0 exactly when a == 0).
+  // Shared by force() and force_block(), so that both give the same bits.
+  static inline void cap(double fsq, double fnmax, double shrmag2, double kt, double eta_t, double vdt1,
+                         double vdt2, double& sx, double& sy, double& fs1, double& fs2) {
+    if (!(near_cone(fsq, fnmax) && std::sqrt(fsq) > fnmax)) return;
+    const double fs = std::sqrt(fsq);
+    if (shrmag2 != 0.0 && kt > 0.0) {
+      const double ratio = fnmax / fs;
+      sx = ratio * (sx + eta_t * vdt1 / kt) - eta_t * vdt1 / kt;
+      sy = ratio * (sy + eta_t * vdt2 / kt) - eta_t * vdt2 / kt;
+      fs1 *= ratio;
+      fs2 *= ratio;
+    } else if (kt == 0.0 && fs > 0.0) {
+      // no spring at all: a pure dashpot capped by friction
+      const double ratio = fnmax / fs;
+      fs1 *= ratio;
+      fs2 *= ratio;
+    } else {
+      // no stretch yet: no tangential force, as LAMMPS gran/hooke/history
+      fs1 = fs2 = 0.0;
+    }
+  }
+
   PairForce force(const PairInput& in, PairHistory& h, double dt) const {
-    // |s|^2 before the update: LAMMPS's shrmag is only compared with zero, and sqrt(a) == 0
-    // exactly when a == 0
     const bool update = dt != 0.0;
     const bool pred = in.dvx != 0.0 || in.dvy != 0.0 || in.dwi != 0.0 || in.dwj != 0.0;
     const Core c = update ? (pred ? core_of<true, true>(in, h, dt) : core_of<true, false>(in, h, dt))
                           : (pred ? core_of<false, true>(in, h, dt) : core_of<false, false>(in, h, dt));
-    // LAMMPS's shrmag is |s| after the increment, before the projection
     const double shx = update ? h.sx + c.vtr1 * dt : h.sx, shy = update ? h.sy + c.vtr2 * dt : h.sy;
-    const double shrmag2 = shx * shx + shy * shy;
     h.sx = c.sx;
     h.sy = c.sy;
     double fs1 = c.fs1, fs2 = c.fs2;
-    // Coulomb cap: rescale the spring so that the force sits on the cone. LAMMPS's test is
-    // sqrt(fs1^2 + fs2^2) > fnmax; the sqrt is taken only for pairs near the cone.
-    if (near_cone(c.fsq, c.fnmax) && std::sqrt(c.fsq) > c.fnmax) {
-      const double fs = std::sqrt(c.fsq), fnmax = c.fnmax;
-      if (shrmag2 != 0.0 && kt > 0.0) {
-        const double ratio = fnmax / fs;
-        h.sx = ratio * (h.sx + h.eta_t * c.vdt1 / kt) - h.eta_t * c.vdt1 / kt;
-        h.sy = ratio * (h.sy + h.eta_t * c.vdt2 / kt) - h.eta_t * c.vdt2 / kt;
-        fs1 *= ratio;
-        fs2 *= ratio;
-      } else if (kt == 0.0 && fs > 0.0) {
-        // no spring at all: a pure dashpot capped by friction
-        const double ratio = fnmax / fs;
-        fs1 *= ratio;
-        fs2 *= ratio;
-      } else {
-        // no stretch yet: no tangential force, as LAMMPS gran/hooke/history
-        fs1 = fs2 = 0.0;
-      }
-    }
+    cap(c.fsq, c.fnmax, shx * shx + shy * shy, kt, h.eta_t, c.vdt1, c.vdt2, h.sx, h.sy, fs1, fs2);
     PairForce f;
     f.fx = in.dx * c.ccel + fs1;
     f.fy = in.dy * c.ccel + fs2;
@@ -144,10 +148,15 @@ struct CundallStrack {
     return f;
   }
 
-  // The pair loop's pass 2: the shared arithmetic over all lanes (vectorized), then force() for
-  // the lanes near the cone.
+  // What force_lanes() keeps of core() in the block's scratch for the lanes near the cone, so
+  // that their cap needs no second core().
+  enum Kept { kCcel, kRinv, kFs1, kFs2, kFsq, kFnmax, kVdt1, kVdt2, kShrmag2, kKept };
+  static_assert(kKept <= PairBlock::kScratch);
+
+  // The pair loop's pass 2: the shared arithmetic over all lanes (vectorized, branch-free), the
+  // force of every lane as if inside the cone; flag = near the cone.
   template <bool Update, bool Pred>
-  void force_lanes(PairBlock& b, double dt) const {
+  [[gnu::always_inline]] inline void force_lanes(PairBlock& b, double dt) const {
     const int n = b.n;
     const double kn_ = kn, kt_ = kt, mu_ = mu;
     for (int l = 0; l < n; ++l) {
@@ -163,22 +172,59 @@ struct CundallStrack {
       b.sx_out[l] = c.sx;
       b.sy_out[l] = c.sy;
       b.flag[l] = near_cone(c.fsq, c.fnmax) ? 1.0 : 0.0;
+      const double shx = Update ? b.sx[l] + c.vtr1 * dt : b.sx[l], shy = Update ? b.sy[l] + c.vtr2 * dt : b.sy[l];
+      b.scratch[kCcel][l] = c.ccel;
+      b.scratch[kRinv][l] = c.rinv;
+      b.scratch[kFs1][l] = c.fs1;
+      b.scratch[kFs2][l] = c.fs2;
+      b.scratch[kFsq][l] = c.fsq;
+      b.scratch[kFnmax][l] = c.fnmax;
+      b.scratch[kVdt1][l] = c.vdt1;
+      b.scratch[kVdt2][l] = c.vdt2;
+      b.scratch[kShrmag2][l] = shx * shx + shy * shy;
     }
   }
+  // One copy of pass 2's lanes per instruction set (physics/isa.h), the same bits.
+  template <bool Update, bool Pred>
+  void force_lanes_baseline(PairBlock& b, double dt) const {
+    force_lanes<Update, Pred>(b, dt);
+  }
+  template <bool Update, bool Pred>
+  SS_TARGET_AVX2 void force_lanes_avx2(PairBlock& b, double dt) const {
+    force_lanes<Update, Pred>(b, dt);
+  }
+  template <bool Update, bool Pred>
+  void force_lanes_isa(PairBlock& b, double dt) const {
+    if (use_avx2()) force_lanes_avx2<Update, Pred>(b, dt);
+    else force_lanes_baseline<Update, Pred>(b, dt);
+  }
+
+  // Pass 2: the lanes, then the cap of force() on the few near the cone (listed without
+  // branches, so that the scan does not mispredict), from the values the lanes kept.
   void force_block(PairBlock& b, double dt) const {
     if (dt != 0.0) {
-      if (b.pred) force_lanes<true, true>(b, dt);
-      else force_lanes<true, false>(b, dt);
+      if (b.pred) force_lanes_isa<true, true>(b, dt);
+      else force_lanes_isa<true, false>(b, dt);
     } else {
-      if (b.pred) force_lanes<false, true>(b, dt);
-      else force_lanes<false, false>(b, dt);
+      if (b.pred) force_lanes_isa<false, true>(b, dt);
+      else force_lanes_isa<false, false>(b, dt);
     }
-    for (int l = 0; l < b.n; ++l)
-      if (b.flag[l] != 0.0) [[unlikely]] {
-        PairHistory h = b.history(l);
-        const PairForce f = force(b.input(l), h, dt);
-        b.store(l, f, h);
-      }
+    int near[PairBlock::kSize];
+    int m = 0;
+    for (int l = 0; l < b.n; ++l) {
+      near[m] = l;
+      m += b.flag[l] != 0.0;
+    }
+    for (int q = 0; q < m; ++q) {
+      const int l = near[q];
+      const auto& k = b.scratch;
+      double fs1 = k[kFs1][l], fs2 = k[kFs2][l];
+      cap(k[kFsq][l], k[kFnmax][l], k[kShrmag2][l], kt, b.eta_t[l], k[kVdt1][l], k[kVdt2][l], b.sx_out[l],
+          b.sy_out[l], fs1, fs2);
+      b.fx[l] = b.dx[l] * k[kCcel][l] + fs1;
+      b.fy[l] = b.dy[l] * k[kCcel][l] + fs2;
+      b.tor[l] = k[kRinv][l] * (b.dx[l] * fs2 - b.dy[l] * fs1);
+    }
   }
 };
 

@@ -53,6 +53,9 @@ struct PairBlock {
   alignas(64) double fx[kSize], fy[kSize], tor[kSize], overlap[kSize];
   alignas(64) double sx_out[kSize], sy_out[kSize];
   alignas(64) double flag[kSize];  // scratch for the law
+  // more scratch for the law (in the block, so that the vectorizer sees it apart from the rest)
+  static constexpr int kScratch = 9;
+  alignas(64) double scratch[kScratch][kSize];
   uint32_t i[kSize], j[kSize], k[kSize];
   int n = 0;
   bool pred = false;
@@ -165,10 +168,11 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
   finish_block(b, H, st);
 }
 
-// Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry (in a
-// loop whose stores do not depend on the loads, so that the loads of the j grains overlap), then
-// the touching entries packed into the block's lanes, with begin()/end() for the pairs that
-// start or stop touching, then their inputs gathered lane by lane.
+// Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry, which
+// packs the touching ones into the block's lanes as it goes (each entry's values are stored in
+// lane n, and n advances only if it touches: no branch, and the stores do not depend on the
+// loads, so that the loads of the j grains overlap); then begin()/end() for the pairs that start
+// or stop touching, then the rest of the lanes' inputs gathered lane by lane.
 template <class Law>
 inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t kb, int m, PairBlock& b) {
   const double* x = g.x.data();
@@ -182,14 +186,26 @@ inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t
   PairHistories& H = nl.hist;
   uint8_t* touching = H.touching.data() + kb;
   uint8_t touch[PairBlock::kSize];
+  int n = 0;
   for (int e = 0; e < m; ++e) {
     const uint32_t i = I[e], j = J[e];
     const double dx = x[i] - x[j], dy = y[i] - y[j];
     const double rsq = dx * dx + dy * dy;
-    const double radsum = r[i] + r[j];
-    touch[e] = !(rsq >= radsum * radsum);  // as LawAdapter::pair (NaN counts as touching)
+    const double ri = r[i], rj = r[j];
+    const double radsum = ri + rj;
+    const uint8_t t = !(rsq >= radsum * radsum);  // as LawAdapter::pair (NaN counts as touching)
+    touch[e] = t;
+    b.i[n] = i;
+    b.j[n] = j;
+    b.k[n] = static_cast<uint32_t>(kb + e);
+    b.dx[n] = dx;
+    b.dy[n] = dy;
+    b.rsq[n] = rsq;
+    b.radi[n] = ri;
+    b.radj[n] = rj;
+    n += t;
   }
-  int n = 0;
+  b.n = n;
   for (int e = 0; e < m; ++e) {
     if (touch[e] != touching[e]) [[unlikely]] {
       const uint32_t i = I[e], j = J[e];
@@ -204,20 +220,9 @@ inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t
       }
       H.set(kb + e, h);
     }
-    b.k[n] = static_cast<uint32_t>(kb + e);
-    n += touch[e];
   }
-  b.n = n;
   for (int l = 0; l < n; ++l) {
-    const uint32_t k = b.k[l], i = nl.i_of[k], j = nl.j[k];
-    b.i[l] = i;
-    b.j[l] = j;
-    const double dx = x[i] - x[j], dy = y[i] - y[j];
-    b.dx[l] = dx;
-    b.dy[l] = dy;
-    b.rsq[l] = dx * dx + dy * dy;
-    b.radi[l] = r[i];
-    b.radj[l] = r[j];
+    const uint32_t k = b.k[l], i = b.i[l], j = b.j[l];
     b.vrx[l] = vx[i] - vx[j];
     b.vry[l] = vy[i] - vy[j];
     b.wi[l] = w[i];

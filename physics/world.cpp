@@ -1,9 +1,12 @@
 #include "physics/world.h"
 
+#include "physics/isa.h"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -32,7 +35,7 @@ namespace {
 // has the top bit set itself).
 // Pred (contact.dashpot_velocity = predicted): also keeps each kick, (dt/2) a(n), in pvx, pvy, pw.
 template <bool Check, bool Pred>
-void drift_runs(GrainState& g, const std::vector<uint32_t>& runs, double h, double dt, double jump2,
+[[gnu::always_inline]] inline void drift_runs_body(GrainState& g, const std::vector<uint32_t>& runs, double h, double dt, double jump2,
                 const double* __restrict xr, const double* __restrict yr, double lim2, int& too_fast_out,
                 int& moved_out) {
   double* __restrict x = g.x.data();
@@ -79,7 +82,7 @@ SS_IVDEP
 }
 
 // Second half kick.
-void kick_runs(GrainState& g, const std::vector<uint32_t>& runs, double h) {
+[[gnu::always_inline]] inline void kick_runs_body(GrainState& g, const std::vector<uint32_t>& runs, double h) {
   double* __restrict vx = g.vx.data();
   double* __restrict vy = g.vy.data();
   double* __restrict w = g.w.data();
@@ -97,6 +100,29 @@ SS_IVDEP
       w[i] += h * tq[i] * inv_I[i];
     }
   }
+}
+
+// One copy of the kick and drift per instruction set (physics/isa.h), the same bits.
+template <bool Check, bool Pred, class... A>
+void drift_runs_baseline(A&&... a) {
+  drift_runs_body<Check, Pred>(std::forward<A>(a)...);
+}
+template <bool Check, bool Pred, class... A>
+SS_TARGET_AVX2 void drift_runs_avx2(A&&... a) {
+  drift_runs_body<Check, Pred>(std::forward<A>(a)...);
+}
+template <bool Check, bool Pred, class... A>
+void drift_runs(A&&... a) {
+  if (use_avx2()) drift_runs_avx2<Check, Pred>(std::forward<A>(a)...);
+  else drift_runs_baseline<Check, Pred>(std::forward<A>(a)...);
+}
+void kick_runs_baseline(GrainState& g, const std::vector<uint32_t>& runs, double h) { kick_runs_body(g, runs, h); }
+SS_TARGET_AVX2 void kick_runs_avx2(GrainState& g, const std::vector<uint32_t>& runs, double h) {
+  kick_runs_body(g, runs, h);
+}
+void kick_runs(GrainState& g, const std::vector<uint32_t>& runs, double h) {
+  if (use_avx2()) kick_runs_avx2(g, runs, h);
+  else kick_runs_baseline(g, runs, h);
 }
 
 // runs (pairs [begin, end) of grain indices) cut into `parts` slices of nearly equal counts.

@@ -1,12 +1,14 @@
 // The blocked pair loop (physics/pair_loop.h) and its two paths: a law with a vectorized
 // force_block() (Cundall-Strack) and a law with only a scalar force() (the generic path, taken by
 // any law added later). Both must give the very same bits as the scalar law, pair by pair and
-// over a whole run.
+// over a whole run, and so must the two copies of the hot loops (baseline and AVX2, physics/isa.h).
 #include <cstring>
 #include <random>
+#include <stdexcept>
 
 #include "dem_fixtures.h"
 #include "physics/cundall_strack.h"
+#include "physics/isa.h"
 
 namespace {
 
@@ -31,6 +33,22 @@ std::unique_ptr<ss::ContactLaw> make_scalar_cundall_strack(const ss::ContactPara
 SANDSLIDER_REGISTER_LAW("test_cundall_strack_scalar", make_scalar_cundall_strack);
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Sets the instruction set for a scope, and puts the previous one back.
+class IsaScope {
+ public:
+  explicit IsaScope(ss::Isa want) : before_(ss::isa_in_use()) { ss::set_isa(want); }
+  ~IsaScope() { ss::set_isa(before_); }
+
+ private:
+  ss::Isa before_;
+};
+// The copies this CPU can run.
+std::vector<ss::Isa> isas() {
+  std::vector<ss::Isa> v{ss::Isa::baseline};
+  if (ss::best_isa() == ss::Isa::avx2) v.push_back(ss::Isa::avx2);
+  return v;
+}
 
 ss::CundallStrack make_law(double kt_over_kn) {
   ss::ContactParams p;
@@ -151,12 +169,16 @@ void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_
 
 TEST(PairLoop, BlockForcesAreBitwiseThoseOfTheScalarLaw) {
   Counts n;
-  for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
-    for (double dt : {5e-7, 0.0})
-      for (uint64_t seed : {1u, 2u, 3u}) {
-        expect_block_equals_scalar(make_law(kt_over_kn), dt, seed, n);
-        if (HasFatalFailure()) return;
-      }
+  for (ss::Isa isa : isas()) {
+    IsaScope scope(isa);
+    SCOPED_TRACE(ss::isa_name(isa));
+    for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
+      for (double dt : {5e-7, 0.0})
+        for (uint64_t seed : {1u, 2u, 3u}) {
+          expect_block_equals_scalar(make_law(kt_over_kn), dt, seed, n);
+          if (HasFatalFailure()) return;
+        }
+  }
   // the exact path (pairs near or on the cone) was taken, not only the vectorized one
   EXPECT_GT(n.flagged, 100);
   EXPECT_GT(n.capped, 100);
@@ -167,11 +189,15 @@ TEST(PairLoop, BlockForcesAreBitwiseThoseOfTheScalarLaw) {
 // on the lanes whose dv is zero, where both paths must still agree).
 TEST(PairLoop, BlockForcesWithTheDashpotPredictorAreBitwiseThoseOfTheScalarLaw) {
   Counts n;
-  for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
-    for (uint64_t seed : {1u, 2u, 3u}) {
-      expect_block_equals_scalar(make_law(kt_over_kn), 5e-7, seed, n, true);
-      if (HasFatalFailure()) return;
-    }
+  for (ss::Isa isa : isas()) {
+    IsaScope scope(isa);
+    SCOPED_TRACE(ss::isa_name(isa));
+    for (double kt_over_kn : {2.0 / 7.0, 1.0 / 3.0, 0.0})
+      for (uint64_t seed : {1u, 2u, 3u}) {
+        expect_block_equals_scalar(make_law(kt_over_kn), 5e-7, seed, n, true);
+        if (HasFatalFailure()) return;
+      }
+  }
   EXPECT_GT(n.flagged, 50);
   EXPECT_GT(n.capped, 50);
 }
@@ -207,6 +233,56 @@ TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
     const ss::PairHistory ha = a.neighbors.hist[k], hb = b.neighbors.hist[k];
     ASSERT_TRUE(same_bits(ha.sx, hb.sx) && same_bits(ha.sy, hb.sy) && ha.touching == hb.touching) << "history " << k;
   }
+}
+
+// The same run with the baseline copies of the hot loops and with the AVX2 ones (the law's lanes,
+// the kick and the drift): the very same bits.
+TEST_P(PairLoopRun, EitherInstructionSetRunsTheSameBits) {
+  if (ss::best_isa() != ss::Isa::avx2) GTEST_SKIP() << "this CPU has no AVX2: one copy only";
+  ss::Scene s = ss::parse_scene("[bed]\nlength_mm = 10\nthickness_mm = 2\nseed = 5\n", "pair_loop");
+  s.contact.dashpot_velocity = GetParam();
+  ss::World a(s), b(s);
+  {
+    IsaScope scope(ss::Isa::baseline);
+    ss::deposit_bed(a);
+    a.init();
+  }
+  {
+    IsaScope scope(ss::Isa::avx2);
+    ss::deposit_bed(b);
+    b.init();
+  }
+  ASSERT_TRUE(same_state(a.grains, b.grains));
+  uint64_t contacts = 0;
+  for (int k = 0; k < 12; ++k) {
+    {
+      IsaScope scope(ss::Isa::baseline);
+      a.run(2000);
+    }
+    {
+      IsaScope scope(ss::Isa::avx2);
+      b.run(2000);
+    }
+    ASSERT_TRUE(same_state(a.grains, b.grains)) << "after " << a.grains.step << " steps";
+    contacts += a.last_stats.contacts;
+  }
+  EXPECT_GT(contacts, 100u);
+}
+
+TEST(Isa, NamesAreParsedAndOthersRefused) {
+  EXPECT_EQ(ss::parse_isa("baseline"), ss::Isa::baseline);
+  EXPECT_EQ(ss::parse_isa("avx2"), ss::Isa::avx2);
+  EXPECT_STREQ(ss::isa_name(ss::Isa::avx2), "avx2");
+  try {
+    ss::parse_isa("avx512");
+    FAIL() << "avx512 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SANDSLIDER_ISA = \"avx512\""), std::string::npos) << e.what();
+  }
+  // asking for more than the CPU has gives what it has
+  IsaScope scope(ss::Isa::avx2);
+  EXPECT_EQ(ss::isa_in_use(), ss::best_isa());
+  EXPECT_EQ(ss::set_isa(ss::Isa::baseline), ss::Isa::baseline);
 }
 
 INSTANTIATE_TEST_SUITE_P(DashpotVelocity, PairLoopRun,
