@@ -4,6 +4,7 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/usage.h"
+#include "physics/isa.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sandslider " SANDSLIDER_VERSION
@@ -31,6 +32,10 @@ int main(int argc, char** argv) {
       std::cerr << "sandslider: error: " << m << std::endl;
       return ss::app::kUsage;
     }
+  }
+  if (const std::string m = ss::isa_environment_error(); !m.empty()) {
+    std::cerr << "sandslider: error: " << m << std::endl;
+    return ss::app::kUsage;
   }
   try {
     app.parse(argc, argv);

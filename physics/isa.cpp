@@ -1,6 +1,5 @@
 #include "physics/isa.h"
 
-#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -15,18 +14,12 @@ Isa detect() {
   return Isa::baseline;
 }
 
-// The CPU's best, unless SANDSLIDER_ISA asks for less. A value we do not know is reported once
-// and ignored: this runs before main(), where an exception could not be reported properly.
+// The CPU's best, unless SANDSLIDER_ISA asks for less. A value we do not know is ignored here
+// (this runs before main(), where an error could not be reported properly); main() refuses it
+// with isa_environment_error().
 bool initial_choice() {
   Isa isa = detect();
-  if (const char* e = std::getenv("SANDSLIDER_ISA"); e && *e) {
-    try {
-      const Isa want = parse_isa(e);
-      if (want == Isa::baseline) isa = Isa::baseline;
-    } catch (const std::invalid_argument& err) {
-      std::fprintf(stderr, "sandslider: %s; using %s\n", err.what(), isa_name(isa));
-    }
-  }
+  if (const char* e = std::getenv("SANDSLIDER_ISA"); e && *e && std::string(e) == "baseline") isa = Isa::baseline;
   return isa == Isa::avx2;
 }
 }  // namespace
@@ -53,6 +46,21 @@ Isa parse_isa(const std::string& s) {
   if (s == "baseline") return Isa::baseline;
   if (s == "avx2") return Isa::avx2;
   throw std::invalid_argument("SANDSLIDER_ISA = \"" + s + "\": unknown (baseline or avx2)");
+}
+
+}  // namespace ss
+
+namespace ss {
+
+std::string isa_environment_error() {
+  const char* e = std::getenv("SANDSLIDER_ISA");
+  if (!e || !*e) return {};
+  try {
+    parse_isa(e);
+  } catch (const std::invalid_argument& err) {
+    return err.what();
+  }
+  return {};
 }
 
 }  // namespace ss

@@ -41,5 +41,8 @@ Isa set_isa(Isa want);
 const char* isa_name(Isa isa);
 // "baseline" or "avx2" (as SANDSLIDER_ISA); throws std::invalid_argument naming the value otherwise.
 Isa parse_isa(const std::string& s);
+// The message for a SANDSLIDER_ISA the engine does not know (it then uses the CPU's best), or "".
+// The command line refuses such a value with it.
+std::string isa_environment_error();
 
 }  // namespace ss

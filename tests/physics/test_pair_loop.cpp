@@ -2,6 +2,7 @@
 // force_block() (Cundall-Strack) and a law with only a scalar force() (the generic path, taken by
 // any law added later). Both must give the very same bits as the scalar law, pair by pair and
 // over a whole run, and so must the two copies of the hot loops (baseline and AVX2, physics/isa.h).
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -279,6 +280,14 @@ TEST(Isa, NamesAreParsedAndOthersRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("SANDSLIDER_ISA = \"avx512\""), std::string::npos) << e.what();
   }
+  // the command line refuses a value it does not know, naming it
+  ::setenv("SANDSLIDER_ISA", "avx-512", 1);
+  EXPECT_NE(ss::isa_environment_error().find("SANDSLIDER_ISA = \"avx-512\": unknown"), std::string::npos)
+      << ss::isa_environment_error();
+  ::setenv("SANDSLIDER_ISA", "baseline", 1);
+  EXPECT_EQ(ss::isa_environment_error(), "");
+  ::unsetenv("SANDSLIDER_ISA");
+  EXPECT_EQ(ss::isa_environment_error(), "");
   // asking for more than the CPU has gives what it has
   IsaScope scope(ss::Isa::avx2);
   EXPECT_EQ(ss::isa_in_use(), ss::best_isa());
