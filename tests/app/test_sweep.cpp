@@ -291,9 +291,11 @@ TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
   const std::string file = sweep_file("small", kSmall).string();
   const std::string log = (d.parent_path() / "interrupted.log").string();
   const pid_t pid = spawn({"sweep", file, "--jobs", "2", "--out", d.string(), "--cache", cache()}, log);
-  // two runs started (their stderr.txt exists), and had time to get into their drive: half of a
-  // reference run's wall time (at least a second), so that a slower build (the sanitizers') or a
-  // loaded machine still interrupts them mid-run
+  // two runs started and have their bed (their stderr.txt says so: from here on an interrupt
+  // keeps a checkpoint), and had time to get into their drive: half of a reference run's wall
+  // time (at least a second), so that a slower build (the sanitizers') or a loaded machine still
+  // interrupts them mid-run. Waiting for the bed matters on a loaded machine: a run stopped
+  // while it still loads its bed is started over, with no checkpoint.
   double ref_wall_s = 0;
   const auto ref_rows = read_csv(reference / "results.csv");
   for (const auto& r : ref_rows) ref_wall_s += num(r.at("wall_seconds")) / double(ref_rows.size());
@@ -302,7 +304,8 @@ TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
   auto started = [&] {
     int n = 0;
     if (fs::exists(d / "runs"))
-      for (const auto& e : fs::directory_iterator(d / "runs")) n += fs::exists(e.path() / "stderr.txt");
+      for (const auto& e : fs::directory_iterator(d / "runs"))
+        n += slurp(e.path() / "stderr.txt").find("bed from the cache") != std::string::npos;
     return n;
   };
   while (started() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
