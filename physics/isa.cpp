@@ -18,22 +18,21 @@ Isa detect() {
 // (this runs before main(), where an error could not be reported properly); main() refuses it
 // with isa_environment_error().
 bool initial_choice() {
-  Isa isa = detect();
-  if (const char* e = std::getenv("SANDSLIDER_ISA"); e && *e && std::string(e) == "baseline") isa = Isa::baseline;
-  return isa == Isa::avx2;
+  const char* e = std::getenv("SANDSLIDER_ISA");
+  return best_isa() == Isa::avx2 && !(e && std::string(e) == "baseline");
 }
 }  // namespace
+
+Isa best_isa() {
+  static const Isa best = detect();
+  return best;
+}
 
 namespace detail {
 bool g_use_avx2 = initial_choice();
 }
 
 Isa isa_in_use() { return detail::g_use_avx2 ? Isa::avx2 : Isa::baseline; }
-
-Isa best_isa() {
-  static const Isa best = detect();
-  return best;
-}
 
 Isa set_isa(Isa want) {
   detail::g_use_avx2 = want == Isa::avx2 && best_isa() == Isa::avx2;
@@ -47,10 +46,6 @@ Isa parse_isa(const std::string& s) {
   if (s == "avx2") return Isa::avx2;
   throw std::invalid_argument("SANDSLIDER_ISA = \"" + s + "\": unknown (baseline or avx2)");
 }
-
-}  // namespace ss
-
-namespace ss {
 
 std::string isa_environment_error() {
   const char* e = std::getenv("SANDSLIDER_ISA");

@@ -5,7 +5,8 @@
 //
 // Both copies compute the very same bits: the physics library is built with -ffp-contract=off
 // (no fused multiply-add in one copy and not in the other), IEEE sqrt and division are exact in
-// any lane width, and no loop reorders a sum. tests/physics/test_isa.cpp checks it.
+// any lane width, and no loop reorders a sum. tests/physics/test_pair_loop.cpp checks it (blocks
+// and whole runs in both copies).
 //
 // SANDSLIDER_ISA=baseline (or avx2) in the environment overrides the choice (docs/performance.md).
 #pragma once

@@ -170,9 +170,10 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
 
 // Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry, which
 // packs the touching ones into the block's lanes as it goes (each entry's values are stored in
-// lane n, and n advances only if it touches: no branch, and the stores do not depend on the
-// loads, so that the loads of the j grains overlap); then begin()/end() for the pairs that start
-// or stop touching, then the rest of the lanes' inputs gathered lane by lane.
+// lane n, and n advances only if it touches: no branch; the store addresses do depend on the
+// earlier tests, but with 8 stores per entry the loads of the j grains still overlap, see
+// docs/performance.md); then begin()/end() for the pairs that start or stop touching, then the
+// rest of the lanes' inputs gathered lane by lane.
 template <class Law>
 inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t kb, int m, PairBlock& b) {
   const double* x = g.x.data();
