@@ -1,6 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Every test runs with OMP_WAIT_POLICY=passive: the tests that step worlds on 2 and 3 OpenMP
+# threads (test_threads.cpp) check bits, not speed, and with libgomp's default spinning barriers a
+# 3-thread world beside another test on two cores took 21 s instead of 2 s here and over 300 s
+# (the timeout) in CI; passive, 3 s (docs/performance.md, "Two threads").
+set(SANDSLIDER_TEST_ENV OMP_WAIT_POLICY=passive)
+
 # One test executable per room: tests/<room>/*.cpp.
 foreach(room physics render app)
   file(GLOB ROOM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
@@ -11,7 +17,7 @@ foreach(room physics render app)
     target_compile_definitions(test_${room} PRIVATE
       SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>")
     add_dependencies(test_${room} sandslider)
-    gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT ${SANDSLIDER_TEST_ENV})
   endif()
 endforeach()
 
@@ -23,5 +29,6 @@ if(EMERGENT_TESTS)
   target_link_libraries(test_emergent PRIVATE sandslider_physics GTest::gtest GTest::gtest_main)
   target_compile_definitions(test_emergent PRIVATE SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>")
   add_dependencies(test_emergent sandslider)
-  gtest_discover_tests(test_emergent DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400 LABELS emergent)
+  gtest_discover_tests(test_emergent DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400 LABELS emergent
+                      ENVIRONMENT ${SANDSLIDER_TEST_ENV})
 endif()
