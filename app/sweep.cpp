@@ -729,6 +729,24 @@ Tally write_tables(const Sweep& s, const std::string& out) {
 // ---------------------------------------------------------------------------------------------
 // Slurm
 
+namespace {
+
+// The lines both array scripts share: one task of cpus_per_task cores each, the limits and extra
+// #SBATCH lines of [slurm], then the user's setup lines (module loads and the like).
+void slurm_resources_and_setup(std::ostream& o, const SlurmOptions& sl) {
+  o << "#SBATCH --ntasks=1\n"
+    << "#SBATCH --cpus-per-task=" << sl.cpus_per_task << "\n"
+    << "#SBATCH --time=" << sl.time << "\n";
+  if (!sl.mem.empty()) o << "#SBATCH --mem=" << sl.mem << "\n";
+  if (!sl.partition.empty()) o << "#SBATCH --partition=" << sl.partition << "\n";
+  if (!sl.account.empty()) o << "#SBATCH --account=" << sl.account << "\n";
+  for (const auto& e : sl.sbatch) o << "#SBATCH " << e << "\n";
+  o << "set -euo pipefail\n";
+  for (const auto& line : sl.setup) o << line << "\n";
+}
+
+}  // namespace
+
 std::string slurm_script(const Sweep& s, const std::string& out_rel) {
   const std::string out = fs::absolute(out_rel).lexically_normal().string();
   const size_t n = s.runs.size();
@@ -749,16 +767,8 @@ std::string slurm_script(const Sweep& s, const std::string& out_rel) {
     << "#SBATCH --array=0-" << (n ? n - 1 : 0);
   if (s.slurm.max_parallel > 0) o << "%" << s.slurm.max_parallel;
   o << "\n"
-    << "#SBATCH --output=" << out << "/slurm/%A_%a.out\n"
-    << "#SBATCH --ntasks=1\n"
-    << "#SBATCH --cpus-per-task=" << s.slurm.cpus_per_task << "\n"
-    << "#SBATCH --time=" << s.slurm.time << "\n";
-  if (!s.slurm.mem.empty()) o << "#SBATCH --mem=" << s.slurm.mem << "\n";
-  if (!s.slurm.partition.empty()) o << "#SBATCH --partition=" << s.slurm.partition << "\n";
-  if (!s.slurm.account.empty()) o << "#SBATCH --account=" << s.slurm.account << "\n";
-  for (const auto& e : s.slurm.sbatch) o << "#SBATCH " << e << "\n";
-  o << "set -euo pipefail\n";
-  for (const auto& line : s.slurm.setup) o << line << "\n";
+    << "#SBATCH --output=" << out << "/slurm/%A_%a.out\n";
+  slurm_resources_and_setup(o, s.slurm);
   o << "exec " << shell_quote(s.binary) << " sweep " << shell_quote(s.file) << " --out " << shell_quote(out)
     << " --task \"$SLURM_ARRAY_TASK_ID\"";
   if (!s.cache.empty()) o << " --cache " << shell_quote(s.cache);
@@ -781,16 +791,8 @@ std::string slurm_beds_script(const Sweep& s, const std::string& out_rel) {
     << "#   then:          sbatch --dependency=afterok:$jid " << out << "/sweep.slurm\n"
     << "#SBATCH --job-name=" << (s.slurm.job_name.empty() ? "ss-" + s.name : s.slurm.job_name) << "-beds\n"
     << "#SBATCH --array=0-" << reps.size() - 1 << "\n"
-    << "#SBATCH --output=" << out << "/slurm/beds_%A_%a.out\n"
-    << "#SBATCH --ntasks=1\n"
-    << "#SBATCH --cpus-per-task=" << s.slurm.cpus_per_task << "\n"
-    << "#SBATCH --time=" << s.slurm.time << "\n";
-  if (!s.slurm.mem.empty()) o << "#SBATCH --mem=" << s.slurm.mem << "\n";
-  if (!s.slurm.partition.empty()) o << "#SBATCH --partition=" << s.slurm.partition << "\n";
-  if (!s.slurm.account.empty()) o << "#SBATCH --account=" << s.slurm.account << "\n";
-  for (const auto& e : s.slurm.sbatch) o << "#SBATCH " << e << "\n";
-  o << "set -euo pipefail\n";
-  for (const auto& line : s.slurm.setup) o << line << "\n";
+    << "#SBATCH --output=" << out << "/slurm/beds_%A_%a.out\n";
+  slurm_resources_and_setup(o, s.slurm);
   o << "case \"$SLURM_ARRAY_TASK_ID\" in\n";
   for (size_t k = 0; k < reps.size(); ++k) {
     const SweepRun& r = *reps[k];

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -84,6 +85,14 @@ inline ::testing::AssertionResult same_state(const ss::GrainState& a, const ss::
                                              << " (step " << a.step << ")";
   }
   return ::testing::AssertionSuccess();
+}
+
+// The bed cache the slider tests share (test_slider.cpp, test_hard_cases.cpp: the same 60 mm bed,
+// settled once per machine).
+inline std::string test_cache_dir() {
+  const auto p = std::filesystem::temp_directory_path() / "sandslider-test-cache";
+  std::filesystem::create_directories(p);
+  return p.string();
 }
 
 inline std::string temp_path(const std::string& stem) {

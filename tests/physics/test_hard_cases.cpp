@@ -11,15 +11,10 @@
 #include <filesystem>
 
 #include "physics/energy.h"
+#include "dem_fixtures.h"
 #include "physics/experiment.h"
 
 namespace {
-
-std::string cache_dir() {
-  const auto p = std::filesystem::temp_directory_path() / "sandslider-test-cache";
-  std::filesystem::create_directories(p);
-  return p.string();
-}
 
 // The bed of test_slider.cpp (60 mm x 3 mm, k_N = 100 N/m, cached), l = 8 mm, m = 0.0102 g (25 Pa),
 // a 2 mm track, the energy account on.
@@ -45,7 +40,7 @@ behind_mm = 6
 
 ss::BedOptions bed_opt() {
   ss::BedOptions o;
-  o.cache_dir = cache_dir();
+  o.cache_dir = ss_test::test_cache_dir();
   return o;
 }
 

@@ -8,18 +8,13 @@
 #include <filesystem>
 
 #include "physics/cundall_strack.h"
+#include "dem_fixtures.h"
 #include "physics/experiment.h"
 #include "physics/rigid_world.h"
 #include "physics/slider.h"
 #include "physics/surface.h"
 
 namespace {
-
-std::string cache_dir() {
-  const auto p = std::filesystem::temp_directory_path() / "sandslider-test-cache";
-  std::filesystem::create_directories(p);
-  return p.string();
-}
 
 // l = 8 mm, P = 25 Pa, k_N = 100 N/m: a bed of 60 mm x 3 mm that settles in a few seconds.
 const char* kScene = R"(
@@ -45,7 +40,7 @@ ss::Scene scene(const std::vector<std::string>& set = {}) { return ss::parse_sce
 
 ss::BedOptions bed_opt() {
   ss::BedOptions o;
-  o.cache_dir = cache_dir();
+  o.cache_dir = ss_test::test_cache_dir();
   return o;
 }
 
