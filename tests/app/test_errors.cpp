@@ -420,11 +420,11 @@ std::vector<Case> cases() {
                {"s.toml:3:", "[sweep] seeds", "\"two\"", "not an integer"}});
   c.push_back({"collect-not-a-sweep", "collect of a folder that is not a sweep's", {}, {"collect", "adir"}, 2,
                {"adir/manifest.json", "cannot open"}, [](const fs::path& d) { fs::create_directories(d / "adir"); }});
-  // -- a full disk (RLIMIT_FSIZE: a file cannot grow past the limit, as on a full disk)
   // -- the environment
   c.push_back({"isa-unknown", "an unknown instruction set in SANDSLIDER_ISA", {{"tiny.toml", tiny}},
                {"run", "tiny.toml", "-q"}, 1, {"SANDSLIDER_ISA", "\"avx512\"", "baseline or avx2"},
                nullptr, Limits{0, false, {{"SANDSLIDER_ISA", "avx512"}}}, no_file("out")});
+  // -- a full disk (RLIMIT_FSIZE: a file cannot grow past the limit, as on a full disk)
   c.push_back({"full-disk-bed", "bed: the settled bed does not fit (ulimit -f 4 KiB)", {{"speck.toml", kSpeck}},
                {"bed", "speck.toml", "--cache", "cache", "--out", "out", "-q"}, 4, {"cache/bed-", "File too large"}, nullptr,
                file_size_limit(4 * 1024),

@@ -87,12 +87,14 @@ inline ::testing::AssertionResult same_state(const ss::GrainState& a, const ss::
   return ::testing::AssertionSuccess();
 }
 
-// The bed cache the slider tests share (test_slider.cpp, test_hard_cases.cpp: the same 60 mm bed,
-// settled once per machine).
-inline std::string test_cache_dir() {
+// Bed options with the cache the slider tests share (test_slider.cpp, test_hard_cases.cpp: the
+// same 60 mm bed, settled once per machine).
+inline ss::BedOptions cached_bed_options() {
   const auto p = std::filesystem::temp_directory_path() / "sandslider-test-cache";
   std::filesystem::create_directories(p);
-  return p.string();
+  ss::BedOptions o;
+  o.cache_dir = p.string();
+  return o;
 }
 
 inline std::string temp_path(const std::string& stem) {

@@ -8,10 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
 
-#include "physics/energy.h"
 #include "dem_fixtures.h"
+#include "physics/energy.h"
 #include "physics/experiment.h"
 
 namespace {
@@ -38,11 +37,7 @@ ahead_mm = 5
 behind_mm = 6
 )";
 
-ss::BedOptions bed_opt() {
-  ss::BedOptions o;
-  o.cache_dir = ss_test::test_cache_dir();
-  return o;
-}
+using ss_test::cached_bed_options;
 
 struct Outcome {
   ss::ExperimentResult res;
@@ -52,7 +47,7 @@ struct Outcome {
 
 Outcome run_case(const std::vector<std::string>& set) {
   ss::Experiment ex(ss::parse_scene(kScene, "hard_case", set));
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   Outcome o;
   o.res = ex.run(nullptr);
   o.energy = ex.energy_account()->report(ex.world(), &ex.slider());
@@ -167,7 +162,7 @@ TEST(HardCases, GrainsPressedBetweenAnImposedSliderAndTheFloorStopTheRun) {
   ss::Experiment ex(
       ss::parse_scene(kScene, "hard_case", {"bed.thickness_mm=1.5", "slider.mode=fixed", "slider.fixed_depth_mm=1"}));
   try {
-    ex.prepare(bed_opt(), nullptr);
+    ex.prepare(cached_bed_options(), nullptr);
     ex.run(nullptr);
     FAIL() << "expected the blow-up guard to stop the run";
   } catch (const ss::SimulationError& e) {

@@ -5,10 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 
-#include "physics/cundall_strack.h"
 #include "dem_fixtures.h"
+#include "physics/cundall_strack.h"
 #include "physics/experiment.h"
 #include "physics/rigid_world.h"
 #include "physics/slider.h"
@@ -38,11 +37,7 @@ behind_mm = 6
 
 ss::Scene scene(const std::vector<std::string>& set = {}) { return ss::parse_scene(kScene, "slider_test", set); }
 
-ss::BedOptions bed_opt() {
-  ss::BedOptions o;
-  o.cache_dir = ss_test::test_cache_dir();
-  return o;
-}
+using ss_test::cached_bed_options;
 
 TEST(SliderGeometry, PlateSpatulaAndRearPlate) {
   const ss::Scene s = scene({"slider.front_angle_deg=60", "slider.rear_angle_deg=30"});
@@ -90,7 +85,7 @@ TEST(SliderRun, PressureIsMgOverLd) {
 
 TEST(SliderRun, AtRestWithoutDriveStaysAtRest) {
   ss::Experiment ex(scene({"drive.speed_mm_s=0"}));
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   ss::Slider& sl = ex.slider();
   const double x0 = sl.x, y0 = sl.y, th0 = sl.theta;
   ex.world().run(20000);  // 0.064 s
@@ -129,7 +124,7 @@ SANDSLIDER_REGISTER_LAW("test_recording_slider_pairs", make_recording);
 TEST(SliderRun, PredictedDashpotReachesTheSliderPairs) {
   for (const char* mode : {"predicted", "half_step"}) {
     ss::Experiment ex(scene({"contact.law=test_recording_slider_pairs", std::string("contact.dashpot_velocity=") + mode}));
-    ex.prepare(bed_opt(), nullptr);
+    ex.prepare(cached_bed_options(), nullptr);
     ss::Slider& sl = ex.slider();
     g_record.disk_r = sl.disks()[0].r;
     ex.world().run(300);  // the drive starts, the slider settles onto the bed
@@ -156,7 +151,7 @@ TEST(SliderRun, PredictedDashpotReachesTheSliderPairs) {
 // the next force evaluation.
 TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
   ss::Experiment ex(scene({"drive.speed_mm_s=0"}));
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   ss::Slider& sl = ex.slider();
   ex.world().run(2000);
   const std::vector<ss::Slider::Contact> c0 = sl.contacts();
@@ -212,7 +207,7 @@ TEST(SliderRun, StateHoldsTheContactListAndAnOlderStateLoadsWithoutIt) {
 
 TEST(SliderRun, WakeFollowsTheRearCornerWhileItTouches) {
   ss::Experiment ex(scene({"run.signal_every_mm=0.1"}));
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   const ss::ExperimentResult res = ex.run(nullptr);
   const double d = 0.5e-3;
   ASSERT_GT(res.topography.size(), 10u);
@@ -237,7 +232,7 @@ TEST(SliderRun, ActiveWindowStaysWithinTheChaoticSpreadOfTheWholeBed) {
   ss::Experiment win(scene({"run.distance_mm=4", x0}));
   ss::Experiment whole(scene({"run.distance_mm=4", x0, "window.enabled=false"}));
   ss::Experiment pert(scene({"run.distance_mm=4", "slider.start_x_mm=10.71400001", "window.enabled=false"}));
-  for (auto* e : {&win, &whole, &pert}) e->prepare(bed_opt(), nullptr);
+  for (auto* e : {&win, &whole, &pert}) e->prepare(cached_bed_options(), nullptr);
   const auto rw = win.run(nullptr), rh = whole.run(nullptr), rp = pert.run(nullptr);
   ASSERT_EQ(rw.signals.size(), rh.signals.size());
   ASSERT_EQ(rp.signals.size(), rh.signals.size());
@@ -262,7 +257,7 @@ TEST(SliderRun, ActiveWindowStaysWithinTheChaoticSpreadOfTheWholeBed) {
 TEST(SliderRun, BedTooShortForTheTrackIsRefusedNamingTheKey) {
   ss::Experiment ex(scene({"run.distance_mm=100"}));
   try {
-    ex.prepare(bed_opt(), nullptr);
+    ex.prepare(cached_bed_options(), nullptr);
     FAIL() << "expected a SceneError";
   } catch (const ss::SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("bed.length_mm"), std::string::npos) << e.what();
@@ -271,7 +266,7 @@ TEST(SliderRun, BedTooShortForTheTrackIsRefusedNamingTheKey) {
 
 TEST(RigidWorld, RayCastSurfaceEqualsTheDoubleProfile) {
   ss::Experiment ex(scene());
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   const ss::World& w = ex.world();
   const double d = 0.5e-3;
   // away from the slider: 40..55 mm
@@ -283,7 +278,7 @@ TEST(RigidWorld, RayCastSurfaceEqualsTheDoubleProfile) {
 
 TEST(RigidWorld, PickFindsTheGrainUnderThePoint) {
   ss::Experiment ex(scene());
-  ex.prepare(bed_opt(), nullptr);
+  ex.prepare(cached_bed_options(), nullptr);
   const ss::World& w = ex.world();
   ss::RigidWorld rw(0.5e-3);
   rw.sync(w, &ex.slider());
