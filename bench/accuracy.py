@@ -45,10 +45,21 @@ LADDER = [
     ("dt_tc10",   "dt",  ["run.dt_over_tc=0.1"]),
     ("dt_tc50",   "dt",  ["run.dt_over_tc=0.02"]),
     ("dt_tc100",  "dt",  ["run.dt_over_tc=0.01"]),
+    ("kn10",      "k_N", ["contact.kn_N_per_m=10"]),
     ("kn25",      "k_N", ["contact.kn_N_per_m=25"]),
     ("kn50",      "k_N", ["contact.kn_N_per_m=50"]),
     ("kn200",     "k_N", ["contact.kn_N_per_m=200"]),
     ("kn1000",    "k_N", ["contact.kn_N_per_m=1000"]),
+    # the issue's fine reference: dt = t_c/100 at the paper's k_N (15.8x the reference's steps)
+    ("fine",      "fine", ["contact.kn_N_per_m=1000", "run.dt_over_tc=0.01"]),
+    ("fine_s3",   "fine", ["contact.kn_N_per_m=1000", "run.dt_over_tc=0.01", "bed.seed=3"]),
+    ("v10",       "v",   ["drive.speed_mm_s=10"]),
+    ("v160",      "v",   ["drive.speed_mm_s=160"]),
+    ("v400",      "v",   ["drive.speed_mm_s=400"]),
+    # the window half as long ahead and behind (default 20 and 30 mm)
+    ("win05",     "window", ["window.ahead_mm=10", "window.behind_mm=15"]),
+    # the two cheap levers that came closest, together
+    ("v80_dt10",  "combined", ["drive.speed_mm_s=80", "run.dt_over_tc=0.1"]),
     # the same levers on another bed: compared with that bed's reference run (same seed)
     ("kn200_s3",  "k_N", ["contact.kn_N_per_m=200", "bed.seed=3"]),
     ("kn1000_s3", "k_N", ["contact.kn_N_per_m=1000", "bed.seed=3"]),
@@ -65,13 +76,14 @@ LADDER = [
     ("faithful",  "cost", [], "assets/scenes/faithful.toml"),
 ]
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
-OPTIONAL = {"dt_tc100", "kn25", "faithful_20mm", "faithful_50mm", "faithful", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
+OPTIONAL = {"dt_tc100", "fine", "fine_s3", "kn10", "v10", "v160", "v400", "win05", "v80_dt10", "kn25", "faithful_20mm", "faithful_50mm", "faithful", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
 
 COLUMNS = ["label", "lever", "set", "wall_s", "cpu_s", "bed_wall_s", "bed_cpu_s", "cpu_per_mm_s",
            "steps", "active_grains_mean", "grain_steps_per_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
            "periodicity", "cycles", "stable", "mean_theta_deg", "mean_heap_grains",
-           "vs", "err_lambda", "err_a", "in_spread", "in_spread_wide", "max_overlap_over_d", "mean_max_overlap_over_d",
-           "dt_s", "seed", "dir"]
+           "vs", "err_lambda", "err_a", "err_theta", "err_heap", "in_spread", "in_spread_wide",
+           "work_vs_ref", "vs_fine", "err_lambda_fine", "err_a_fine", "err_theta_fine", "err_heap_fine",
+           "max_overlap_over_d", "mean_max_overlap_over_d", "dt_s", "seed", "dir", "from"]
 
 
 def fmt(x, spec="%.4g"):
@@ -161,13 +173,41 @@ def collect(label, lever, sets, d):
     }
 
 
+def previous_rows(path):
+    """Rows of an earlier table (its CSV) whose run folders are gone: their values as written
+    (4 significant digits), their derived columns computed again here."""
+    out = []
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            r = {}
+            for k, v in row.items():
+                if k in ("label", "lever", "set", "dir", "vs", "vs_fine", "from"):
+                    r[k] = v
+                elif v in ("", "-", None):
+                    r[k] = None
+                elif v in ("true", "false"):
+                    r[k] = (v == "true")
+                else:
+                    try:
+                        r[k] = float(v)
+                    except ValueError:
+                        r[k] = v
+            if r.get("seed") is not None:
+                r["seed"] = int(r["seed"])
+            if r.get("cpu_s") and r.get("cpu_per_mm_s"):
+                r["distance_mm"] = r["cpu_s"] / r["cpu_per_mm_s"]
+            r["from"] = r.get("from") or path
+            out.append(r)
+    return out
+
+
 def rel(x, r):
     if x is None or r is None or r == 0:
         return None
     return (x - r) / r
 
 
-def analyse(rows, ref_label):
+def analyse(rows, ref_label, fine_lever="fine"):
     ref = next((r for r in rows if r["label"] == ref_label), None)
     def rng(levers, key):
         v = [r[key] for r in rows if r["lever"] in levers and r[key] is not None]
@@ -197,8 +237,25 @@ def analyse(rows, ref_label):
         r["vs"] = base["label"] if base else None
         r["err_lambda"] = rel(r["lambda_over_l"], base["lambda_over_l"]) if base else None
         r["err_a"] = rel(r["a_over_l"], base["a_over_l"]) if base else None
+        r["err_theta"] = rel(r["mean_theta_deg"], base["mean_theta_deg"]) if base else None
+        r["err_heap"] = rel(r["mean_heap_grains"], base["mean_heap_grains"]) if base else None
         r["in_spread"] = inside(r, spread)
         r["in_spread_wide"] = inside(r, wide)
+    # the fine reference (dt = t_c/100 at the paper's k_N) of the same bed, where one was run
+    for r in rows:
+        fine = next((x for x in rows if x["lever"] == fine_lever and x["seed"] == r["seed"]), None)
+        if r["lever"] == "cost" or not fine:
+            continue
+        r["vs_fine"] = fine["label"]
+        for k, key in (("lambda", "lambda_over_l"), ("a", "a_over_l"), ("theta", "mean_theta_deg"),
+                       ("heap", "mean_heap_grains")):
+            r["err_%s_fine" % k] = rel(r[key], fine[key])
+    # machine-independent cost: grain-steps (steps x mean active grains) against the reference's
+    def work(r):
+        return r["steps"] * r["active_grains_mean"] if r.get("steps") and r.get("active_grains_mean") else None
+    w0 = work(ref) if ref else None
+    for r in rows:
+        r["work_vs_ref"] = (work(r) / w0) if (w0 and work(r)) else None
     return ref, spread, wide
 
 
@@ -207,17 +264,19 @@ def write_table(rows, path):
         w = csv.writer(f)
         w.writerow(COLUMNS)
         for r in rows:
-            w.writerow([fmt(r.get(c)) if c not in ("label", "lever", "set", "dir", "vs") else r.get(c)
+            w.writerow([fmt(r.get(c)) if c not in ("label", "lever", "set", "dir", "vs", "vs_fine", "from") else r.get(c)
                         for c in COLUMNS])
 
 
 def print_table(rows, spread, wide):
-    cols = ["label", "wall_s", "cpu_s", "cpu_per_mm_s", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l", "periodicity",
-            "mean_theta_deg", "mean_heap_grains", "vs", "err_lambda", "err_a", "max_overlap_over_d", "mean_max_overlap_over_d", "in_spread", "in_spread_wide"]
+    cols = ["label", "wall_s", "cpu_s", "work_vs_ref", "grain_steps_per_cpu_s", "lambda_over_l", "a_over_l",
+            "periodicity", "mean_theta_deg", "mean_heap_grains", "vs", "err_lambda", "err_a", "err_theta",
+            "err_heap", "vs_fine", "err_a_fine", "err_theta_fine", "err_heap_fine", "max_overlap_over_d",
+            "mean_max_overlap_over_d", "in_spread", "in_spread_wide"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for r in rows:
-        print("| " + " | ".join(fmt(r.get(c), "%.3g") for c in cols) + " |")
+        print("| " + " | ".join(fmt(r.get(c), "%.3g") for c in cols) + " |" + (" (from %s)" % r["from"] if r.get("from") else ""))
     # short stretches of one scene (lever "cost"): CPU per mm of track from the difference of two
     # distances (the bed loading, the rest phase and the start cancel)
     groups = {}
@@ -238,31 +297,37 @@ def print_table(rows, spread, wide):
 
 
 def plot(rows, spread, wide, ref, png):
-    """Three panels, one point per setting (the seed rows are the grey band): run cost (CPU s if
-    this bench timed it, else the wall s of summary.json) against the relative error of lambda/l
-    and of a/l, and against the periodicity itself (runs without a lambda sit in a "no lambda"
-    column of the first panel)."""
+    """Four panels, one point per setting (the seed rows are the grey band). y: the run's cost as
+    grain-steps (steps x mean active grains) relative to the reference's, a ruler that does not
+    depend on the binary or the machine's load (CPU s per grain-step varies by +-15 % between
+    runs, column grain_steps_per_cpu_s). x: the relative error of lambda/l and of a/l against the
+    reference setting on the same bed (runs without a lambda sit in a "no lambda" column), the
+    periodicity itself, and the relative error of a/l against the fine reference of the same bed."""
     gp = shutil.which("gnuplot")
     if not gp:
         print("gnuplot not found: no plot", file=sys.stderr)
         return
-    pts = [r for r in rows if r["lever"] not in ("seed", "perturbed", "cost") and (r["cpu_s"] or r["wall_s"])]
+    pts = [r for r in rows if r["lever"] not in ("seed", "perturbed", "cost") and r.get("work_vs_ref")]
     if not pts:
         return
-    cost = lambda r: r["cpu_s"] if r["cpu_s"] else r["wall_s"]
+    cost = lambda r: r["work_vs_ref"]
     costs = [cost(r) for r in pts]
     ylo, yhi = min(costs) / 1.6, max(costs) * 1.6
 
-    def band(key, sp=spread):
+    def band(key, sp=spread, base=ref):
         b = sp.get(key)
-        if not b or not ref or ref.get(key) is None:
+        if not b or not base or base.get(key) is None:
             return None
         if key == "periodicity":
             return b
-        return (100 * (b[0] / ref[key] - 1), 100 * (b[1] / ref[key] - 1))
+        return (100 * (b[0] / base[key] - 1), 100 * (b[1] / base[key] - 1))
 
-    panels = []  # (xlabel, [(x, cost, label, cpu?)], band, extra)
-    lam = [(100 * r["err_lambda"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_lambda"] is not None]
+    def xrange_of(xs, minspan):
+        span = max(max(xs) - min(xs), minspan)
+        return (min(xs) - 0.15 * span, max(xs) + 0.15 * span, None)
+
+    panels = []  # (xlabel, [(x, cost, label)], (band, wide band), (x0, x1, x of the no-lambda column))
+    lam = [(100 * r["err_lambda"], cost(r), r["label"]) for r in pts if r["err_lambda"] is not None]
     bl = band("lambda_over_l")
     xs = [p[0] for p in lam] + (list(bl) if bl else [0])
     lo, hi = min(xs), max(xs)
@@ -270,37 +335,40 @@ def plot(rows, spread, wide, ref, png):
     xno = hi + 0.35 * span
     nolam = sorted((r for r in pts if r["err_lambda"] is None), key=cost)
     # the runs without a lambda in one column, spread a little sideways so that labels do not overlap
-    lam += [(xno + 0.16 * span * ((i % 3) - 1), cost(r), r["label"], bool(r["cpu_s"]))
-            for i, r in enumerate(nolam)]
-    panels.append(("relative error of lambda/l vs the reference (%)", lam, (bl, band("lambda_over_l", wide)),
-                   (lo - 0.15 * span, xno + 0.4 * span, xno)))
-    am = [(100 * r["err_a"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["err_a"] is not None]
-    ba = band("a_over_l")
-    baw = band("a_over_l", wide)
-    xs = [p[0] for p in am] + (list(ba) if ba else [0]) + (list(baw) if baw else [])
-    span = max(max(xs) - min(xs), 10.0)
-    panels.append(("relative error of a/l vs the reference (%)", am, (ba, baw),
-                   (min(xs) - 0.15 * span, max(xs) + 0.15 * span, None)))
-    pe = [(r["periodicity"], cost(r), r["label"], bool(r["cpu_s"])) for r in pts if r["periodicity"] is not None]
-    bp = band("periodicity")
-    bpw = band("periodicity", wide)
-    xs = [p[0] for p in pe] + (list(bp) if bp else [0]) + (list(bpw) if bpw else []) + [0.3]
-    span = max(max(xs) - min(xs), 0.2)
+    lam += [(xno + 0.16 * span * ((i % 3) - 1), cost(r), r["label"]) for i, r in enumerate(nolam)]
+    panels.append(("rel. error of lambda/l vs the reference, same bed (%)", lam,
+                   (bl, band("lambda_over_l", wide)), (lo - 0.15 * span, xno + 0.4 * span, xno)))
+    am = [(100 * r["err_a"], cost(r), r["label"]) for r in pts if r["err_a"] is not None]
+    ba, baw = band("a_over_l"), band("a_over_l", wide)
+    panels.append(("rel. error of a/l vs the reference, same bed (%)", am, (ba, baw),
+                   xrange_of([p[0] for p in am] + list(ba or [0]) + list(baw or []), 10.0)))
+    pe = [(r["periodicity"], cost(r), r["label"]) for r in pts if r["periodicity"] is not None]
+    bp, bpw = band("periodicity"), band("periodicity", wide)
     panels.append(("periodicity of the wake (verdict threshold 0.3, dashed)", pe, (bp, bpw),
-                   (min(xs) - 0.15 * span, max(xs) + 0.15 * span, None)))
+                   xrange_of([p[0] for p in pe] + list(bp or [0]) + list(bpw or []) + [0.3], 0.2)))
+    fine1 = next((r for r in rows if r["lever"] == "fine" and ref and r["seed"] == ref["seed"]), None)
+    af = [(100 * r["err_a_fine"], cost(r), r["label"]) for r in rows
+          if r.get("err_a_fine") is not None and r.get("work_vs_ref") and r["lever"] != "cost"]
+    if af:
+        bf, bfw = band("a_over_l", spread, fine1), band("a_over_l", wide, fine1)
+        panels.append(("rel. error of a/l vs the fine reference (t_c/100, k_N 1000), same bed (%)", af,
+                       (bf, bfw), xrange_of([p[0] for p in af] + list(bf or [0]) + list(bfw or []), 10.0)))
 
     tmp = png + ".dat"
     with open(tmp, "w") as f:
         for _, pl, _, _ in panels:
-            for x, c, lab, cpu in pl:
-                f.write("%.6g %.6g %s %d\n" % (x, c, lab, 1 if cpu else 0))
+            for x, c, lab in pl:
+                f.write("%.6g %.6g %s\n" % (x, c, lab))
             f.write("\n\n")
-    script = ["set terminal pngcairo size 1500,600 font 'Sans,10' noenhanced",
-              "set output '%s'" % png, "set multiplot layout 1,3 title "
-              "'Speed against error on ripples_small (RS): one run per setting, spread of the reference setting = grey bands'",
-              "set logscale y", "set grid", "set ylabel 'cost of the 360 mm run (s)'",
+    refcpu = ("; the reference: %.0f s of CPU" % ref["cpu_s"]) if ref and ref.get("cpu_s") else ""
+    script = ["set terminal pngcairo size %d,650 font 'Sans,10' noenhanced" % (500 * len(panels)),
+              "set output '%s'" % png, "set multiplot layout 1,%d title "
+              "'Speed against error on ripples_small (RS), 360 mm: one run per setting; grey bands = spread "
+              "of the reference setting over beds (light: with the perturbed reruns)%s'" % (len(panels), refcpu),
+              "set logscale y", "set grid", "set ylabel 'cost: grain-steps relative to the reference'",
               "set yrange [%g:%g]" % (ylo, yhi),
-              "set ytics (%s)" % ", ".join("%g" % (m * 10 ** e) for e in range(0, 5) for m in (1, 2, 5)), "set key below horizontal maxcols 2 font 'Sans,9'"]
+              "set ytics (%s)" % ", ".join("'%g' %g" % (m * 10 ** e, m * 10 ** e) for e in range(-2, 3)
+                                           for m in (1, 2, 5)), "unset key"]
     for i, (xl, pl, (b, bw), (x0, x1, xno)) in enumerate(panels):
         script += ["unset object", "unset arrow", "unset label"]
         if bw and bw != b:  # objects are drawn in number order: the wide band first
@@ -317,14 +385,8 @@ def plot(rows, spread, wide, ref, png):
             script.append("set arrow from 0.3, graph 0 to 0.3, graph 1 nohead dt 2 lc rgb '#444444'")
         script.append("set xrange [%g:%g]" % (x0, x1))
         script.append("set xlabel '%s'" % xl)
-        script.append(
-            ("plot '{f}' index {i} using 1:($4==1?$2:1/0) with points pt 7 ps 1.5 lc rgb '#1f5fbf' "
-             "title 'CPU s (timed by this bench)', "
-             "'{f}' index {i} using 1:($4==0?$2:1/0) with points pt 6 ps 1.5 lc rgb '#bf3f1f' "
-             "title 'wall s (reused run, CPU not timed)', "
-             "'{f}' index {i} using 1:2:3 with labels offset 0,1 font 'Sans,9' notitle, "
-             "1/0 with boxes fc rgb '#cccccc' fs solid 1 title 'spread over beds (reference setting)', "
-             "1/0 with boxes fc rgb '#eeeeee' fs solid 1 title '... with the perturbed reruns'").format(f=tmp, i=i))
+        script.append(("plot '{f}' index {i} using 1:2 with points pt 7 ps 1.3 lc rgb '#1f5fbf', "
+                       "'{f}' index {i} using 1:2:3 with labels offset 0,0.9 font 'Sans,8'").format(f=tmp, i=i))
     script.append("unset multiplot")
     subprocess.run([gp], input="\n".join(script).encode(), check=True)
     os.remove(tmp)
@@ -342,6 +404,9 @@ def main():
     ap.add_argument("--only", default="", help="comma-separated labels to run (optional rungs included)")
     ap.add_argument("--reuse", action="append", default=[], metavar="LABEL=DIR[:LEVER]",
                     help="add a run made elsewhere to the table (lever default: seed)")
+    ap.add_argument("--previous", action="append", default=[], metavar="CSV",
+                    help="rows of an earlier table (e.g. docs/speed_vs_error.csv) whose run folders are "
+                         "gone; a label run or reused here replaces its old row")
     ap.add_argument("--ref", default="ref", help="label of the reference rung (default ref)")
     ap.add_argument("--nice", type=int, default=5)
     ap.add_argument("--dry-run", action="store_true", help="list the runs and their commands, run nothing")
@@ -413,6 +478,12 @@ def main():
             rows.append(r)
         else:
             print("reuse %s: no summary.json in %s yet" % (label, d), file=sys.stderr)
+    have = {r["label"] for r in rows}
+    for p in a.previous:
+        for r in previous_rows(p):
+            if r["label"] not in have:
+                rows.append(r)
+                have.add(r["label"])
     if not rows:
         print("no finished runs yet")
         return
