@@ -348,7 +348,7 @@ def plot(rows, spread, wide, ref, png):
                    xrange_of([p[0] for p in pe] + list(bp or [0]) + list(bpw or []) + [0.3], 0.2)))
     fine1 = next((r for r in rows if r["lever"] == "fine" and ref and r["seed"] == ref["seed"]), None)
     af = [(100 * r["err_a_fine"], cost(r), r["label"]) for r in rows
-          if r.get("err_a_fine") is not None and r.get("work_vs_ref") and r["lever"] != "cost"]
+          if r.get("err_a_fine") is not None and r.get("work_vs_ref") and r["lever"] not in ("cost", "fine")]
     if af:
         bf, bfw = band("a_over_l", spread, fine1), band("a_over_l", wide, fine1)
         panels.append(("rel. error of a/l vs the fine reference (t_c/100, k_N 1000), same bed (%)", af,
