@@ -126,9 +126,24 @@ void NeighborList::build(GrainState& g, const ActiveRegion& region, const double
   for (size_t i = 0; i < n; ++i) new_start_[i + 1] += new_start_[i];
 
   // 4. Merge histories: same pair -> same history; pairs leaving while touching are kept aside.
+  // Only rows that are non-empty in the old list (rows, ascending) or may be in the new one
+  // (candidates, ascending) can hold entries: the merge visits their union, not every grain of
+  // the bed, so that a rebuild costs what the window costs on a bed of any length.
   new_hist_.assign(new_j_.size());
   const bool had_list = start.size() == n + 1;
-  for (size_t i = 0; i < n; ++i) {
+  const std::vector<uint32_t> no_rows;
+  const std::vector<uint32_t>& old_rows = had_list ? rows : no_rows;
+  size_t ro = 0, rc = 0;
+  while (ro < old_rows.size() || rc < candidates.size()) {
+    size_t i;
+    if (rc >= candidates.size() || (ro < old_rows.size() && old_rows[ro] < candidates[rc])) {
+      i = old_rows[ro++];
+    } else if (ro >= old_rows.size() || candidates[rc] < old_rows[ro]) {
+      i = candidates[rc++];
+    } else {
+      i = old_rows[ro++];
+      ++rc;
+    }
     uint32_t ok = had_list ? start[i] : 0, oe = had_list ? start[i + 1] : 0;
     uint32_t nk = new_start_[i], ne = new_start_[i + 1];
     while (ok < oe || nk < ne) {

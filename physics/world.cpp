@@ -418,7 +418,7 @@ void World::step() {
   // 5. health
   if ((g.step & 15) == 0 || last_stats.max_overlap_m > scene_.run.max_overlap_fraction * scene_.grains.diameter_m) {
     check_health();
-    if (g.step % kBackupInterval == 0) keep_last_good();
+    if (g.step % backup_interval() == 0) keep_last_good();
   }
 }
 

@@ -10,6 +10,8 @@
 // Only the grains inside the active region are integrated (DESIGN.md §2).
 #pragma once
 
+#include <algorithm>
+
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -97,12 +99,21 @@ class World {
 
   // Health check (done every few steps by step()); throws SimulationError.
   void check_health() const;
-  // The last state that passed a health check (kept every kBackupInterval steps), swapped back
+  // The last state that passed a health check (kept every backup_interval() steps), swapped back
   // in after a blow-up so that it can be written. False if there is none.
   bool restore_last_good();
   // Grains within reach of a side wall; called at every list build (and after a load).
   void find_wall_candidates();
+  // A backup copies the whole bed, while a step costs only the active window: one backup every
+  // kBackupInterval steps while the active grains are at least 1/kBackupActiveShare of the bed,
+  // proportionally fewer on a longer bed, so that their cost per step does not grow with the bed
+  // (docs/performance.md, "Run time independent of bed length"). A multiple of kBackupInterval.
   static constexpr uint64_t kBackupInterval = 4096;
+  static constexpr uint64_t kBackupActiveShare = 8;
+  uint64_t backup_interval() const {
+    const uint64_t active = std::max<uint64_t>(grains.active_list.size(), 1);
+    return kBackupInterval * std::max<uint64_t>(1, grains.size() / (kBackupActiveShare * active));
+  }
 
  private:
   // law_dt: the time step the contact law uses to advance tangential springs (0 at set-up,

@@ -398,12 +398,12 @@ TEST(BlowUp, NonFiniteStateRaisesErrorNamingTheGrain) {
 
 // dt far beyond stability on a settled bed: overlaps grow by ~an order of magnitude per step and
 // the run stops with a SimulationError naming the step and grains. The last good state (kept
-// every kBackupInterval steps) is swapped back in, equal to the state recorded at that step, and
+// every backup_interval() steps) is swapped back in, equal to the state recorded at that step, and
 // once written and reloaded it continues bitwise like a run that never blew up.
 void blow_up_and_restore(double dt_over_tc) {
   auto w = load_settled_bed();
   const double dt = w->dt();
-  while (w->grains.step % ss::World::kBackupInterval != 0) w->step();
+  while (w->grains.step % w->backup_interval() != 0) w->step();
   const ss::GrainState good = w->grains;
   w->set_dt(dt_over_tc * w->tc_min());
   {
@@ -441,6 +441,35 @@ TEST(BlowUp, LargeTimeStepIsCaughtAndLastGoodStateRestored) { blow_up_and_restor
 
 // An absurd dt (1000 t_c): grains move metres in one step.
 TEST(BlowUp, AbsurdTimeStepIsCaughtAndLastGoodStateRestored) { blow_up_and_restore(1000.0); }
+
+// On a bed much longer than its active window a backup (a copy of the whole bed) is taken less
+// often, in proportion, so that its cost per step stays that of the window; a blow-up then brings
+// back the state of the last multiple of backup_interval(), not of kBackupInterval.
+TEST(BlowUp, BackupsAreRarerOnABedMuchLongerThanItsWindow) {
+  auto w = load_settled_bed();
+  EXPECT_EQ(w->backup_interval(), ss::World::kBackupInterval) << "every grain active";
+  double xmin = 1e300, xmax = -1e300;
+  for (size_t i = 0; i < w->grains.size(); ++i) {
+    xmin = std::min(xmin, w->grains.x[i]);
+    xmax = std::max(xmax, w->grains.x[i]);
+  }
+  w->region = ss::ActiveRegion{xmin, xmin + 0.04 * (xmax - xmin)};
+  w->neighbors.update(w->grains, w->region, true);
+  const uint64_t n = w->grains.size(), a = w->grains.active_list.size();
+  ASSERT_GT(a, 0u);
+  const uint64_t every = w->backup_interval();
+  EXPECT_EQ(every, ss::World::kBackupInterval * std::max<uint64_t>(1, n / (ss::World::kBackupActiveShare * a)));
+  ASSERT_GE(every, 2 * ss::World::kBackupInterval) << n << " grains, " << a << " active";
+  while (w->grains.step % every != 0) w->step();
+  const ss::GrainState good = w->grains;
+  // past the next multiple of kBackupInterval, which is not one of `every`: no backup there
+  while (w->grains.step % ss::World::kBackupInterval != 0 || w->grains.step % every == 0) w->step();
+  w->run(32);
+  w->set_dt(2.0 * w->tc_min());
+  EXPECT_THROW(w->run(200), ss::SimulationError);
+  ASSERT_TRUE(w->restore_last_good());
+  EXPECT_TRUE(same_state(w->grains, good)) << "restored step " << w->grains.step << ", backup at " << good.step;
+}
 
 // ------------------------------------------------------------------ energy budget
 
