@@ -4,7 +4,7 @@
 // against the bare engine on the same grains, each output alone against the run without, and
 // optionally the same track on beds of different lengths. Figures on stdout, progress on stderr,
 // DIR/bench_features.json; the last stdout line is
-//   run_over_bare=R frames_ratio=F streamlines_ratio=S contact_forces_ratio=C recording_ratio=Q [bed_length_ratio=B]
+//   run_over_bare=R frames_ratio=F streamlines_ratio=S contact_forces_ratio=C recording_ratio=Q [bed_length_ratio=B bed_length_cpu_ratio=B' bed_length_grain_step_ratio=G]
 // (the output ratios: (run without outputs + the time inside the output callbacks) / run without)
 #include <cmath>
 #include <cstdio>
@@ -130,10 +130,11 @@ void run_bench_features(BenchFeaturesArgs& a) {
                   b.bed_from_cache ? "yes" : "no", b.prepare_wall_s, b.wall_s_per_mm, b.cpu_s_per_mm,
                   b.active_grains_mean);
     if (r.bed_lengths.size() >= 2) {
-      std::printf("(longest / shortest bed, time per mm: %.4g wall, %.4g CPU)\n", r.bed_length_ratio,
-                  r.bed_length_cpu_ratio);
+      std::printf("(longest / shortest bed, time per mm: %.4g wall, %.4g CPU; CPU per grain-step: %.4g)\n",
+                  r.bed_length_ratio, r.bed_length_cpu_ratio, r.bed_length_grain_step_ratio);
       add("bed_length_ratio", r.bed_length_ratio);
       add("bed_length_cpu_ratio", r.bed_length_cpu_ratio);
+      add("bed_length_grain_step_ratio", r.bed_length_grain_step_ratio);
     }
   }
   if (!a.quiet) std::cerr << "bench features: wrote " << opt.out_dir << "/bench_features.json" << std::endl;

@@ -153,6 +153,7 @@ nlohmann::json FeatureBenchResult::to_json() const {
   for (const auto& c : bed_lengths) j["bed_lengths"].push_back(c.to_json());
   j["bed_length_ratio"] = bed_length_ratio;
   j["bed_length_cpu_ratio"] = bed_length_cpu_ratio;
+  j["bed_length_grain_step_ratio"] = bed_length_grain_step_ratio;
   return j;
 }
 
@@ -427,6 +428,11 @@ FeatureBenchResult run_feature_bench(const FeatureBenchOptions& opt, const Outpu
                                [](const auto& a, const auto& b) { return a.bed_length_mm < b.bed_length_mm; });
     out.bed_length_ratio = hi->wall_s_per_mm / lo->wall_s_per_mm;
     out.bed_length_cpu_ratio = hi->cpu_s_per_mm / lo->cpu_s_per_mm;
+    auto per_grain_step = [](const BedLengthCase& c) {
+      return c.drive_cpu_s / (static_cast<double>(c.steps) * c.active_grains_mean);
+    };
+    if (lo->steps > 0 && lo->active_grains_mean > 0 && hi->steps > 0 && hi->active_grains_mean > 0)
+      out.bed_length_grain_step_ratio = per_grain_step(*hi) / per_grain_step(*lo);
   }
   return out;
 }

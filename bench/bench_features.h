@@ -99,6 +99,9 @@ struct FeatureBenchResult {
   std::vector<BedLengthCase> bed_lengths;
   double bed_length_ratio = 0;     // wall s/mm of the longest bed / of the shortest
   double bed_length_cpu_ratio = 0; // the same from CPU time
+  // CPU s per grain-step (steps x mean active grains) of the longest bed / of the shortest: the
+  // two beds are different realizations, whose windows need not hold as many grains
+  double bed_length_grain_step_ratio = 0;
   nlohmann::json to_json() const;
 };
 
