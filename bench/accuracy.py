@@ -367,8 +367,14 @@ def plot(rows, spread, wide, ref, png):
               "of the reference setting over beds (light: with the perturbed reruns)%s'" % (len(panels), refcpu),
               "set logscale y", "set grid", "set ylabel 'cost: grain-steps relative to the reference'",
               "set yrange [%g:%g]" % (ylo, yhi),
-              "set ytics (%s)" % ", ".join("'%g' %g" % (m * 10 ** e, m * 10 ** e) for e in range(-2, 3)
-                                           for m in (1, 2, 5)), "unset key"]
+              "set ytics nomirror (%s)" % ", ".join("'%g' %g" % (m * 10 ** e, m * 10 ** e) for e in range(-2, 3)
+                                                    for m in (1, 2, 5)), "unset key"]
+    if ref and ref.get("cpu_s"):
+        # the same axis in CPU seconds at the reference's CPU per grain-step (they vary by +-15 %)
+        script += ["set logscale y2", "set y2range [%g:%g]" % (ylo * ref["cpu_s"], yhi * ref["cpu_s"]),
+                   "set y2tics (%s)" % ", ".join("'%g' %g" % (m * 10 ** e, m * 10 ** e) for e in range(0, 5)
+                                                 for m in (1, 2, 5)),
+                   "set y2label \"~ CPU s at the reference's rate\""]
     for i, (xl, pl, (b, bw), (x0, x1, xno)) in enumerate(panels):
         script += ["unset object", "unset arrow", "unset label"]
         if bw and bw != b:  # objects are drawn in number order: the wide band first
