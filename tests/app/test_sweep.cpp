@@ -17,7 +17,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -291,26 +293,41 @@ TEST(Sweep, CtrlCStopsTheRunningRunsAndTheSameCommandContinuesThem) {
   const std::string file = sweep_file("small", kSmall).string();
   const std::string log = (d.parent_path() / "interrupted.log").string();
   const pid_t pid = spawn({"sweep", file, "--jobs", "2", "--out", d.string(), "--cache", cache()}, log);
-  // two runs started and have their bed (their stderr.txt says so: from here on an interrupt
-  // keeps a checkpoint), and had time to get into their drive: half of a reference run's wall
-  // time (at least a second), so that a slower build (the sanitizers') or a loaded machine still
-  // interrupts them mid-run. Waiting for the bed matters on a loaded machine: a run stopped
-  // while it still loads its bed is started over, with no checkpoint.
-  double ref_wall_s = 0;
-  const auto ref_rows = read_csv(reference / "results.csv");
-  for (const auto& r : ref_rows) ref_wall_s += num(r.at("wall_seconds")) / double(ref_rows.size());
-  const auto pause = std::chrono::milliseconds(std::max<long>(1000, std::lround(500.0 * ref_wall_s)));
-  const auto t0 = std::chrono::steady_clock::now();
-  auto started = [&] {
-    int n = 0;
+  // Interrupt a run in the middle of its drive (from "bed from the cache" in its stderr.txt to its
+  // summary.json; only then does it keep a checkpoint). The drive of this sweep's runs is short
+  // (0.4 s here, longer in a sanitizer build or on a loaded machine), so its length is measured on
+  // the sweep's first run, here and now, not taken from the reference sweep, which may have settled
+  // its beds or met another load; then the first run to start its drive after that one's end is
+  // interrupted a quarter of that length into it.
+  auto in_drive = [&] {
+    std::set<std::string> ids;
     if (fs::exists(d / "runs"))
       for (const auto& e : fs::directory_iterator(d / "runs"))
-        n += slurp(e.path() / "stderr.txt").find("bed from the cache") != std::string::npos;
-    return n;
+        if (slurp(e.path() / "stderr.txt").find("bed from the cache") != std::string::npos &&
+            !fs::exists(e.path() / "summary.json"))
+          ids.insert(e.path().filename().string());
+    return ids;
   };
-  while (started() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(pause);
+  auto wait_until = [](const std::function<bool()>& ok) {
+    const auto t = std::chrono::steady_clock::now();
+    while (!ok() && std::chrono::steady_clock::now() - t < std::chrono::seconds(60))
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    return std::chrono::steady_clock::now();
+  };
+  std::string first;
+  const auto t_bed = wait_until([&] {
+    const auto ids = in_drive();
+    if (!ids.empty()) first = *ids.begin();
+    return !ids.empty();
+  });
+  const auto t_done = wait_until([&] { return fs::exists(d / "runs" / first / "summary.json"); });
+  const std::set<std::string> before = in_drive();
+  wait_until([&] {
+    for (const auto& id : in_drive())
+      if (!before.count(id)) return true;
+    return false;
+  });
+  std::this_thread::sleep_for((t_done - t_bed) / 4);
   const auto t_int = std::chrono::steady_clock::now();
   kill(pid, SIGINT);
   EXPECT_EQ(wait_exit(pid), 130) << slurp(log);
