@@ -75,6 +75,8 @@ LADDER = [
     # and over its whole 360 mm: the measured speed-up of fast over faithful, and faithful's own wake
     ("faithful",  "cost", [], "assets/scenes/faithful.toml"),
 ]
+# the lever of the fine reference rungs: every run's errors are also taken against the one of its bed
+FINE_LEVER = "fine"
 # rungs not run unless named in --only (too costly for a shared 2-core machine)
 OPTIONAL = {"dt_tc100", "fine", "fine_s3", "kn10", "v10", "v160", "v400", "win05", "v80_dt10", "kn25", "faithful_20mm", "faithful_50mm", "faithful", "kn200_s3", "kn1000_s3", "dt_tc10_s3", "dt_tc50_s3", "v80_s3", "v80_s2", "v80_s4"}
 
@@ -207,7 +209,7 @@ def rel(x, r):
     return (x - r) / r
 
 
-def analyse(rows, ref_label, fine_lever="fine"):
+def analyse(rows, ref_label):
     ref = next((r for r in rows if r["label"] == ref_label), None)
     def rng(levers, key):
         v = [r[key] for r in rows if r["lever"] in levers and r[key] is not None]
@@ -243,7 +245,7 @@ def analyse(rows, ref_label, fine_lever="fine"):
         r["in_spread_wide"] = inside(r, wide)
     # the fine reference (dt = t_c/100 at the paper's k_N) of the same bed, where one was run
     for r in rows:
-        fine = next((x for x in rows if x["lever"] == fine_lever and x["seed"] == r["seed"]), None)
+        fine = next((x for x in rows if x["lever"] == FINE_LEVER and x["seed"] == r["seed"]), None)
         if r["lever"] == "cost" or not fine:
             continue
         r["vs_fine"] = fine["label"]
@@ -346,9 +348,9 @@ def plot(rows, spread, wide, ref, png):
     bp, bpw = band("periodicity"), band("periodicity", wide)
     panels.append(("periodicity of the wake (verdict threshold 0.3, dashed)", pe, (bp, bpw),
                    xrange_of([p[0] for p in pe] + list(bp or [0]) + list(bpw or []) + [0.3], 0.2)))
-    fine1 = next((r for r in rows if r["lever"] == "fine" and ref and r["seed"] == ref["seed"]), None)
+    fine1 = next((r for r in rows if ref and r["label"] == ref.get("vs_fine")), None)  # set by analyse()
     af = [(100 * r["err_a_fine"], cost(r), r["label"]) for r in rows
-          if r.get("err_a_fine") is not None and r.get("work_vs_ref") and r["lever"] not in ("cost", "fine")]
+          if r.get("err_a_fine") is not None and r.get("work_vs_ref") and r["lever"] not in ("cost", FINE_LEVER)]
     if af:
         bf, bfw = band("a_over_l", spread, fine1), band("a_over_l", wide, fine1)
         panels.append(("rel. error of a/l vs the fine reference (t_c/100, k_N 1000), same bed (%)", af,
