@@ -11,7 +11,6 @@
 #pragma once
 
 #include <algorithm>
-
 #include <memory>
 #include <stdexcept>
 #include <string>
