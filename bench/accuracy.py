@@ -194,7 +194,7 @@ def previous_rows(path):
                         r[k] = float(v)
                     except ValueError:
                         r[k] = v
-            if r.get("seed") is not None:
+            if isinstance(r.get("seed"), float):
                 r["seed"] = int(r["seed"])
             if r.get("cpu_s") and r.get("cpu_per_mm_s"):
                 r["distance_mm"] = r["cpu_s"] / r["cpu_per_mm_s"]
@@ -488,7 +488,13 @@ def main():
             print("reuse %s: no summary.json in %s yet" % (label, d), file=sys.stderr)
     have = {r["label"] for r in rows}
     for p in a.previous:
-        for r in previous_rows(p):
+        try:
+            prev = previous_rows(p)
+        except (OSError, csv.Error, UnicodeDecodeError) as e:
+            sys.exit("accuracy.py: --previous %s: cannot read the table: %s" % (p, e))
+        if prev and "label" not in prev[0]:
+            sys.exit("accuracy.py: --previous %s: not a table of this bench (no column \"label\")" % p)
+        for r in prev:
             if r["label"] not in have:
                 rows.append(r)
                 have.add(r["label"])
