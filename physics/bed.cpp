@@ -223,6 +223,7 @@ std::string bed_hash(const Scene& s) {
   // added after beds were cached: only the non-default choice enters the text, so that the
   // existing hashes (half_step) stay valid
   if (s.contact.dashpot_velocity == DashpotVelocity::Predicted) os << ";dashpot=predicted";
+  if (s.contact.rolling_friction > 0.0) os << ";mur=" << s.contact.rolling_friction;
   const uint64_t h = fnv1a(os.str());
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));

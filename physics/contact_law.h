@@ -22,6 +22,7 @@ struct PairHistory {
   double sx = 0.0, sy = 0.0;   // tangential spring displacement (a vector kept in the tangent plane)
   double eta_n = 0.0;          // normal dashpot coefficient of this pair [kg/s], set in begin()
   double eta_t = 0.0;          // tangential dashpot coefficient [kg/s]
+  double sr = 0.0;             // rolling spring displacement [m] (contact.rolling_friction > 0 only)
   uint8_t touching = 0;
 };
 
@@ -41,13 +42,15 @@ struct PairInput {
   double dwi = 0.0, dwj = 0.0;  // of the angular velocities
 };
 
-// Result on i (j gets the opposite force). Torques: tau_i = -radi * tor, tau_j = -radj * tor.
+// Result on i (j gets the opposite force). Torques: tau_i = -radi * tor + roll,
+// tau_j = -radj * tor - roll.
 struct PairForce {
   double fx = 0, fy = 0;
   double tor = 0;
   double fn = 0;     // normal force along n = del/|del| (positive = repulsive)
   double ft = 0;     // tangential force along t = (-n_y, n_x)
   double overlap = 0;  // radi + radj - |del| (> 0 while touching)
+  double roll = 0;     // rolling-resistance torque: tau_i += roll, tau_j -= roll (0 without it)
 };
 
 // The type-erased handle the world holds. The pair loop of a law is instantiated once, in the

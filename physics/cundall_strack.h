@@ -13,6 +13,17 @@
 // loop (pair_loop.h), which runs the shared arithmetic (core()) over a block of pairs without
 // branches, so that the compiler vectorizes it (with AVX2 where the CPU has it, physics/isa.h),
 // then the Coulomb cap (cap(), the exact cone test) on the few pairs near or on the cone.
+//
+// Rolling resistance (contact.rolling_friction = mu_r > 0, an addition to the paper's model, off
+// by default): CundallStrackLaw<true>. A rolling spring-dashpot in the manner of LAMMPS's
+// granular `rolling sds`, with the tangential spring's k_T and eta_t: the rolling displacement
+// s_r advances with v_r = R_r (w_i - w_j), R_r = r_i r_j / (r_i + r_j) (r_i for a plane wall), its
+// force F_r = -(k_T s_r + eta_t v_r) is capped at mu_r |F_n| (the spring rescaled onto the cap,
+// as the Coulomb one is), and it acts as the torque M_r = R_r F_r on i, -M_r on j: no force, so
+// it resists relative rotation (a grain rolling on another) and not a rigid rotation of the
+// pair. Its largest torque is mu_r R_r |F_n|: a disk on a plane slope rests while
+// tan(slope) < mu_r, one in a seat of grains of its size while tan(slope) < mu_r / 2 (R_r = r / 2).
+// CundallStrackLaw<false> (CundallStrack) has none of its arithmetic, nor its history traffic.
 #pragma once
 
 #include <cmath>
@@ -30,12 +41,15 @@ inline bool near_cone(double fsq, double fnmax) {
   return !(fsq <= 0.9999999 * fn2) | (fn2 < 1e-290) | (fsq > 1e290);
 }
 
-struct CundallStrack {
+template <bool Rolling>
+struct CundallStrackLaw {
+  static constexpr bool kRolling = Rolling;
   ContactParams p;
   double kn, kt, mu;
+  double mur = 0.0;  // rolling friction mu_r (Rolling only)
 
   void begin(const PairInput& in, PairHistory& h) const {
-    h.sx = h.sy = 0.0;
+    h.sx = h.sy = h.sr = 0.0;
     h.eta_n = normal_damping(p, in.meff);
     h.eta_t = p.tangential_damping_ratio * h.eta_n;
     h.touching = 1;
@@ -128,6 +142,26 @@ struct CundallStrack {
     }
   }
 
+  // The rolling spring-dashpot of one pair (see the top of this file), shared by force() and
+  // force_lanes() so that both give the same bits. fn_abs = |F_n|; dwi, dwj as in PairInput
+  // (read only when Pred). Writes the new spring and the torque on i.
+  template <bool Update, bool Pred>
+  static inline void rolling(double radi, double radj, double wi, double wj, double dwi, double dwj, double sr,
+                             double eta_t, double kt, double mur, double fn_abs, double dt, double& sr_out,
+                             double& roll) {
+    const double rr = radj > 0.0 ? radi * radj / (radi + radj) : radi;
+    const double vr = rr * (wi - wj);
+    double vrd = vr;
+    if constexpr (Pred) vrd += rr * (dwi - dwj);
+    const double s = Update ? sr + vr * dt : sr;
+    const double fr = -(kt * s + eta_t * vrd);
+    const double frmax = mur * fn_abs;
+    const bool capped = std::fabs(fr) > frmax;
+    const double frc = capped ? std::copysign(frmax, fr) : fr;
+    sr_out = capped && kt > 0.0 ? -(frc + eta_t * vrd) / kt : s;
+    roll = rr * frc;
+  }
+
   PairForce force(const PairInput& in, PairHistory& h, double dt) const {
     const bool update = dt != 0.0;
     const bool pred = in.dvx != 0.0 || in.dvy != 0.0 || in.dwi != 0.0 || in.dwj != 0.0;
@@ -145,6 +179,16 @@ struct CundallStrack {
     f.fn = c.ccel * c.r;
     f.ft = (-in.dy * fs1 + in.dx * fs2) * c.rinv;
     f.overlap = in.radi + in.radj - c.r;
+    if constexpr (Rolling) {
+      const double fn_abs = std::fabs(f.fn);
+      if (update) {
+        if (pred) rolling<true, true>(in.radi, in.radj, in.wi, in.wj, in.dwi, in.dwj, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
+        else rolling<true, false>(in.radi, in.radj, in.wi, in.wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
+      } else {
+        if (pred) rolling<false, true>(in.radi, in.radj, in.wi, in.wj, in.dwi, in.dwj, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
+        else rolling<false, false>(in.radi, in.radj, in.wi, in.wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
+      }
+    }
     return f;
   }
 
@@ -171,6 +215,9 @@ struct CundallStrack {
       b.overlap[l] = b.radi[l] + b.radj[l] - c.r;
       b.sx_out[l] = c.sx;
       b.sy_out[l] = c.sy;
+      if constexpr (Rolling)
+        rolling<Update, Pred>(b.radi[l], b.radj[l], b.wi[l], b.wj[l], Pred ? b.dwi[l] : 0.0, Pred ? b.dwj[l] : 0.0,
+                              b.sr[l], b.eta_t[l], kt_, mur, std::fabs(c.ccel * c.r), dt, b.sr_out[l], b.roll[l]);
       b.flag[l] = near_cone(c.fsq, c.fnmax) ? 1.0 : 0.0;
       const double shx = Update ? b.sx[l] + c.vtr1 * dt : b.sx[l], shy = Update ? b.sy[l] + c.vtr2 * dt : b.sy[l];
       b.scratch[kCcel][l] = c.ccel;
@@ -227,5 +274,8 @@ struct CundallStrack {
     }
   }
 };
+
+using CundallStrack = CundallStrackLaw<false>;
+using CundallStrackRolling = CundallStrackLaw<true>;
 
 }  // namespace ss

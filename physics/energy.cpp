@@ -12,19 +12,19 @@ namespace {
 
 struct ContactTerms {
   double elastic = 0;    // 1/2 k_N overlap^2 + 1/2 k_T |s|^2
-  double elastic_t = 0;  // the tangential spring's part, 1/2 k_T |s|^2
+  double elastic_t = 0;  // the tangential and rolling springs' part, 1/2 k_T (|s|^2 + s_r^2)
   double power = 0;      // eta_n v_n^2 - F_t . v_t (see energy.h)
 };
 
 // One touching contact of the Cundall-Strack law (the arithmetic of cundall_strack.cpp, read-only):
 // del = x_i - x_j, vr = v_i - v_j, radj = 0 for a plane wall.
 ContactTerms contact_terms(double dx, double dy, double radi, double radj, double vrx, double vry, double wi,
-                           double wj, const PairHistory& h, double kn, double kt, double mu) {
+                           double wj, const PairHistory& h, double kn, double kt, double mu, double mur) {
   ContactTerms t;
   const double rsq = dx * dx + dy * dy;
   const double r = std::sqrt(rsq);
   const double overlap = radi + radj - r;
-  t.elastic_t = 0.5 * kt * (h.sx * h.sx + h.sy * h.sy);
+  t.elastic_t = 0.5 * kt * (h.sx * h.sx + h.sy * h.sy + h.sr * h.sr);
   t.elastic = 0.5 * kn * overlap * overlap + t.elastic_t;
   const double rinv = 1.0 / r, rsqinv = 1.0 / rsq;
   const double vnnr = vrx * dx + vry * dy;
@@ -47,6 +47,15 @@ ContactTerms contact_terms(double dx, double dy, double radi, double radj, doubl
     fs2 *= ratio;
   }
   t.power -= fs1 * vtr1 + fs2 * vtr2;
+  if (mur > 0.0) {
+    // rolling resistance: the torque R_r F_r on i and -R_r F_r on j, power F_r v_r (as the law)
+    const double rr = radj > 0.0 ? radi * radj / (radi + radj) : radi;
+    const double vr = rr * (wi - wj);
+    double fr = -(kt * h.sr + h.eta_t * vr);
+    const double frmax = mur * std::fabs(ccel * r);
+    if (std::fabs(fr) > frmax) fr = std::copysign(frmax, fr);
+    t.power -= fr * vr;
+  }
   return t;
 }
 
@@ -56,11 +65,12 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
   const GrainState& g = w.grains;
   const Scene& sc = w.scene();
   const double kn = sc.contact.kn_N_per_m, kt = sc.contact.kt_over_kn * kn, mu = sc.contact.friction;
+  const double mur = sc.contact.rolling_friction;
   auto grain_pair = [&](uint32_t i, uint32_t j, const PairHistory& h) {
     const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j];
     const double rs = g.r[i] + g.r[j];
     if (dx * dx + dy * dy >= rs * rs) return;
-    f(contact_terms(dx, dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], h, kn, kt, mu));
+    f(contact_terms(dx, dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], h, kn, kt, mu, mur));
   };
   if (all_grain_pairs) {
     // list and set-aside pairs alike (states at the start and the end)
@@ -79,7 +89,7 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
         if (!h.touching) continue;
         const double dx = g.x[i] - xw;
         if (std::fabs(dx) >= g.r[i]) continue;
-        f(contact_terms(dx, 0.0, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, h, kn, kt, mu));
+        f(contact_terms(dx, 0.0, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, h, kn, kt, mu, mur));
       }
     }
   }
@@ -94,7 +104,7 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
       const double dx = g.x[i] - dxw, dy = g.y[i] - dyw;
       if (dx * dx + dy * dy >= (g.r[i] + rk) * (g.r[i] + rk)) continue;
       sl->disk_velocity(p.disk, vdx, vdy);
-      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h, kn, kt, mus));
+      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h, kn, kt, mus, mur));
     }
   }
 }

@@ -43,7 +43,7 @@ class Slider;
 
 struct EnergyState {
   double kinetic_J = 0, potential_J = 0, elastic_J = 0;
-  double elastic_t_J = 0;  // the tangential springs' part of elastic_J
+  double elastic_t_J = 0;  // the tangential (and rolling) springs' part of elastic_J
   double total() const { return kinetic_J + potential_J + elastic_J; }
 };
 

@@ -23,7 +23,7 @@ struct ActiveRegion {
 // The histories of the list's pairs as structure of arrays (entry k of NeighborList::j), so that
 // the pair loop can gather and scatter them in blocks. Reading an entry gives a PairHistory.
 struct PairHistories {
-  std::vector<double> sx, sy, eta_n, eta_t;
+  std::vector<double> sx, sy, eta_n, eta_t, sr;
   std::vector<uint8_t> touching;
 
   size_t size() const { return touching.size(); }
@@ -33,6 +33,7 @@ struct PairHistories {
     h.sy = sy[k];
     h.eta_n = eta_n[k];
     h.eta_t = eta_t[k];
+    h.sr = sr[k];
     h.touching = touching[k];
     return h;
   }
@@ -41,11 +42,12 @@ struct PairHistories {
     sy[k] = h.sy;
     eta_n[k] = h.eta_n;
     eta_t[k] = h.eta_t;
+    sr[k] = h.sr;
     touching[k] = h.touching;
   }
   // n entries, all PairHistory{}
   void assign(size_t n) {
-    for (auto* v : {&sx, &sy, &eta_n, &eta_t}) v->assign(n, 0.0);
+    for (auto* v : {&sx, &sy, &eta_n, &eta_t, &sr}) v->assign(n, 0.0);
     touching.assign(n, 0);
   }
   void clear() { assign(0); }
@@ -54,6 +56,7 @@ struct PairHistories {
     sy.swap(o.sy);
     eta_n.swap(o.eta_n);
     eta_t.swap(o.eta_t);
+    sr.swap(o.sr);
     touching.swap(o.touching);
   }
 };

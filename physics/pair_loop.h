@@ -42,6 +42,9 @@ inline double effective_mass(const GrainState& g, uint32_t i, uint32_t j) {
 // PairInput (meff is not given: begin() has already run); the history in sx, sy, eta_n, eta_t;
 // the law writes the force on i (fx, fy; j gets the opposite), tor (tau_i = -radi tor,
 // tau_j = -radj tor), the overlap, the new spring sx_out, sy_out, and may change eta_n, eta_t.
+// A law with rolling resistance (LawRolls below) also reads the rolling spring sr and writes
+// sr_out and the rolling torque roll (tau_i += roll, tau_j -= roll); for the other laws these
+// lanes are neither gathered nor scattered, so that a scene without it pays nothing for it.
 struct PairBlock {
   static constexpr int kSize = 64;
   alignas(64) double dx[kSize], dy[kSize], rsq[kSize], radi[kSize], radj[kSize];
@@ -52,6 +55,8 @@ struct PairBlock {
   alignas(64) double sx[kSize], sy[kSize], eta_n[kSize], eta_t[kSize];
   alignas(64) double fx[kSize], fy[kSize], tor[kSize], overlap[kSize];
   alignas(64) double sx_out[kSize], sy_out[kSize];
+  // rolling laws only; sr zeroed so that the scalar fallback's history() never reads garbage
+  alignas(64) double sr[kSize] = {}, sr_out[kSize], roll[kSize];
   alignas(64) double flag[kSize];  // scratch for the law
   // more scratch for the law (in the block, so that the vectorizer sees it apart from the rest)
   static constexpr int kScratch = 9;
@@ -76,6 +81,7 @@ struct PairBlock {
     h.sy = sy[l];
     h.eta_n = eta_n[l];
     h.eta_t = eta_t[l];
+    h.sr = sr[l];
     h.touching = 1;
     return h;
   }
@@ -89,8 +95,14 @@ struct PairBlock {
     sy_out[l] = h.sy;
     eta_n[l] = h.eta_n;
     eta_t[l] = h.eta_t;
+    sr_out[l] = h.sr;
+    roll[l] = f.roll;
   }
 };
+
+// A law with rolling resistance says so with `static constexpr bool kRolling = true;`.
+template <class Law>
+concept LawRolls = requires { requires Law::kRolling; };
 
 template <class Law>
 concept HasForceBlock = requires(const Law& law, PairBlock& b, double dt) { law.force_block(b, dt); };
@@ -119,6 +131,7 @@ struct PairOutputs {
 };
 
 // The block's histories written back, and its statistics, in list order.
+template <bool Rolls>
 inline void finish_block(const PairBlock& b, PairHistories& H, ForceStats& st) {
   for (int l = 0; l < b.n; ++l) {
     const uint32_t k = b.k[l];
@@ -126,6 +139,7 @@ inline void finish_block(const PairBlock& b, PairHistories& H, ForceStats& st) {
     H.sy[k] = b.sy_out[l];
     H.eta_n[k] = b.eta_n[l];
     H.eta_t[k] = b.eta_t[l];
+    if constexpr (Rolls) H.sr[k] = b.sr_out[l];
     if (b.overlap[l] > st.max_overlap_m) {
       st.max_overlap_m = b.overlap[l];
       st.max_i = b.i[l];
@@ -136,6 +150,7 @@ inline void finish_block(const PairBlock& b, PairHistories& H, ForceStats& st) {
 }
 
 // Pass 3 of the threaded loop: the block's forces stored per entry.
+template <bool Rolls>
 inline void store_block(const PairBlock& b, PairOutputs& out) {
   for (int l = 0; l < b.n; ++l) {
     const uint32_t k = b.k[l];
@@ -143,10 +158,15 @@ inline void store_block(const PairBlock& b, PairOutputs& out) {
     out.fy[k] = b.fy[l];
     out.ti[k] = b.radi[l] * b.tor[l];
     out.tj[k] = b.radj[l] * b.tor[l];
+    if constexpr (Rolls) {
+      out.ti[k] -= b.roll[l];
+      out.tj[k] += b.roll[l];
+    }
   }
 }
 
 // Pass 3: forces, torques and histories of the block's pairs, in list order.
+template <bool Rolls>
 inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, ForceStats& st) {
   double* fx = g.fx.data();
   double* fy = g.fy.data();
@@ -158,14 +178,16 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
       fx[i] += b.fx[l];
       fy[i] += b.fy[l];
       tq[i] -= b.radi[l] * b.tor[l];
+      if constexpr (Rolls) tq[i] += b.roll[l];
     }
     if (active[j]) {
       fx[j] -= b.fx[l];
       fy[j] -= b.fy[l];
       tq[j] -= b.radj[l] * b.tor[l];
+      if constexpr (Rolls) tq[j] -= b.roll[l];
     }
   }
-  finish_block(b, H, st);
+  finish_block<Rolls>(b, H, st);
 }
 
 // Pass 1 over the list entries [kb, kb + m), m <= kSize: the touching test of every entry, which
@@ -233,6 +255,8 @@ inline void gather_block(const Law& law, GrainState& g, NeighborList& nl, size_t
     b.eta_n[l] = H.eta_n[k];
     b.eta_t[l] = H.eta_t[k];
   }
+  if constexpr (LawRolls<Law>)
+    for (int l = 0; l < n; ++l) b.sr[l] = H.sr[b.k[l]];
   b.pred = !g.pvx.empty();
   if (b.pred) {
     const double* pvx = g.pvx.data();
@@ -259,10 +283,10 @@ void pair_loop_entries(const Law& law, GrainState& g, NeighborList& nl, double d
     if (b.n == 0) continue;
     force_block_of(law, b, dt);
     if (out) {
-      store_block(b, *out);
-      finish_block(b, nl.hist, st);
+      store_block<LawRolls<Law>>(b, *out);
+      finish_block<LawRolls<Law>>(b, nl.hist, st);
     } else {
-      scatter_block(b, g, nl.hist, st);
+      scatter_block<LawRolls<Law>>(b, g, nl.hist, st);
     }
   }
   b.n = 0;

@@ -307,6 +307,11 @@ const std::vector<KeyDef>& registry() {
         [](Scene& s) -> double& { return s.contact.tangential_damping_ratio; }),
       F("contact", "friction", "", 1, ge(0), "Coulomb coefficient mu (grain-grain, grain-floor)",
         [](Scene& s) -> double& { return s.contact.friction; }),
+      F("contact", "rolling_friction", "", 1, ge(0),
+        "rolling resistance mu_r (an addition to the paper's model; 0 = none): a torque up to mu_r R_r |F_n| "
+        "against the relative rotation of a pair, R_r = r_i r_j / (r_i + r_j) (r_i at a wall), from a rolling "
+        "spring with k_T and eta_t",
+        [](Scene& s) -> double& { return s.contact.rolling_friction; }),
       E("contact", "dashpot_velocity",
         "velocity the dashpots see: half_step (v(n+1/2), as LAMMPS; restitution error first order in dt) "
         "or predicted (v(n+1/2) + dt/2 a(n); second order; needs run.dt_over_tc <= 0.12)",

@@ -51,6 +51,7 @@ struct ContactParams {
   double gamma_n_per_s = 0.0;            // if > 0: LAMMPS damping eta_n = gamma_n m_eff instead of e_n
   double tangential_damping_ratio = 0.5; // eta_t / eta_n (LAMMPS gran/hooke: 1/2)
   double friction = 0.8;                 // Coulomb coefficient mu (grain-grain, grain-floor)
+  double rolling_friction = 0.0;         // rolling resistance mu_r (an addition; 0 = none)
   DashpotVelocity dashpot_velocity = DashpotVelocity::HalfStep;
 };
 

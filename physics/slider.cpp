@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "physics/state_io.h"
+
 namespace ss {
 
 namespace {
@@ -285,8 +287,15 @@ void Slider::save(std::string& o) const {
     put(o, ref_x_.empty() ? 0.0 : ref_x_[k]);
     put(o, ref_y_.empty() ? 0.0 : ref_y_[k]);
   }
+  // each pair as {disk, grain, DiskHistory} (48 bytes, the layout states have always had)
   put<uint64_t>(o, pairs_.size());
-  for (const auto& p : pairs_) put(o, p);
+  for (const auto& p : pairs_) {
+    char rec[8 + sizeof(DiskHistory)] = {};
+    std::memcpy(rec, &p.disk, 4);
+    std::memcpy(rec + 4, &p.grain, 4);
+    put_history(rec + 8, p.h);
+    o.append(rec, sizeof rec);
+  }
   // The touching pairs of the last force evaluation with their forces (what snapshots, the
   // shell's forces and pick show). Not needed to continue (forces() remakes it each step); an
   // older state without this tail loads with an empty list.
@@ -295,6 +304,11 @@ void Slider::save(std::string& o) const {
     put(o, c.disk);
     put(o, c.grain);
     for (double v : {c.fn, c.ft, c.nx, c.ny}) put(o, v);
+  }
+  // Then, only when one is stretched (contact.rolling_friction > 0), the pairs' rolling springs.
+  if (std::any_of(pairs_.begin(), pairs_.end(), [](const Pair& p) { return p.h.sr != 0.0; })) {
+    put<uint32_t>(o, 0x4C4C4F52);  // "ROLL"
+    for (const auto& p : pairs_) put(o, p.h.sr);
   }
 }
 
@@ -336,7 +350,13 @@ void Slider::load(const std::string& in, size_t grains) {
   if (np > in.size()) throw std::runtime_error("slider state: bad pair count");
   pairs_.resize(np);
   for (auto& p : pairs_) {
-    get(in, pos, p);
+    char rec[8 + sizeof(DiskHistory)];
+    if (pos + sizeof rec > in.size()) throw std::runtime_error("slider state truncated");
+    std::memcpy(rec, in.data() + pos, sizeof rec);
+    pos += sizeof rec;
+    std::memcpy(&p.disk, rec, 4);
+    std::memcpy(&p.grain, rec + 4, 4);
+    p.h = get_history(rec + 8);
     // a damaged file must not index past the grains (forces() reads g.x[p.grain] unchecked)
     if (p.disk >= n || p.grain >= grains)
       throw std::runtime_error("slider state: a pair names disk " + std::to_string(p.disk) + " of " + std::to_string(n) +
@@ -357,6 +377,16 @@ void Slider::load(const std::string& in, size_t grains) {
         throw std::runtime_error("slider state: a contact names disk " + std::to_string(c.disk) + " of " + std::to_string(n) +
                                  " and grain " + std::to_string(c.grain) + " of " + std::to_string(grains));
     }
+  }
+  if (pos < in.size()) {  // the rolling springs, when the saved run had one stretched
+    uint32_t tag = 0;
+    get(in, pos, tag);
+    if (tag != 0x4C4C4F52) throw std::runtime_error("slider state: unknown tail after the contacts");
+    for (auto& p : pairs_) {
+      get(in, pos, p.h.sr);
+      if (!std::isfinite(p.h.sr)) throw std::runtime_error("slider state: a rolling spring that is not a finite number");
+    }
+    if (pos != in.size()) throw std::runtime_error("slider state: stray bytes after the rolling springs");
   }
   update_disks();
 }
@@ -445,10 +475,11 @@ void Slider::forces(World& w, double dt) {
       g.fx[i] += f.fx;
       g.fy[i] += f.fy;
       g.tq[i] -= g.r[i] * f.tor;
+      g.tq[i] += f.roll;
     }
     grain_fx -= f.fx;
     grain_fy -= f.fy;
-    grain_torque += ox * (-f.fy) - oy * (-f.fx) - disks_[k].r * f.tor;
+    grain_torque += ox * (-f.fy) - oy * (-f.fx) - disks_[k].r * f.tor - f.roll;
     disk_fx[k] -= f.fx;
     disk_fy[k] -= f.fy;
     touched[k] = 1;

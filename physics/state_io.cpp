@@ -31,20 +31,14 @@ uint32_t tag_of(const char* t) {
 // A wall history entry as stored (plain data, so that it can be copied byte for byte).
 struct WallEntry {
   uint32_t i = 0, pad = 0;
-  PairHistory h;
+  DiskHistory h;
 };
-
-// PairHistory has padding after `touching`: its bytes are whatever the memory held. Records
-// that hold one are written field by field into zeroed bytes, so that a state file is a
-// function of the state alone (two runs that agree write the same file, byte for byte).
-void put_history(char* at, const PairHistory& h) {
-  std::memcpy(at + offsetof(PairHistory, sx), &h.sx, sizeof h.sx);
-  std::memcpy(at + offsetof(PairHistory, sy), &h.sy, sizeof h.sy);
-  std::memcpy(at + offsetof(PairHistory, eta_n), &h.eta_n, sizeof h.eta_n);
-  std::memcpy(at + offsetof(PairHistory, eta_t), &h.eta_t, sizeof h.eta_t);
-  std::memcpy(at + offsetof(PairHistory, touching), &h.touching, sizeof h.touching);
-}
-static_assert(sizeof(PairHistory) == 40, "PairHistory changed: update put_history (and the state format)");
+// A pair history as stored.
+struct DiskPair {
+  uint32_t i, j;
+  DiskHistory h;
+};
+static_assert(sizeof(WallEntry) == 48 && sizeof(DiskPair) == 48, "the stored records are 48 bytes");
 
 struct Writer {
   std::string buf;
@@ -182,6 +176,24 @@ void check_values(const World& w, const GrainState& g, const std::vector<double>
 
 }  // namespace
 
+void put_history(char* at, const PairHistory& h) {
+  std::memcpy(at + offsetof(DiskHistory, sx), &h.sx, sizeof h.sx);
+  std::memcpy(at + offsetof(DiskHistory, sy), &h.sy, sizeof h.sy);
+  std::memcpy(at + offsetof(DiskHistory, eta_n), &h.eta_n, sizeof h.eta_n);
+  std::memcpy(at + offsetof(DiskHistory, eta_t), &h.eta_t, sizeof h.eta_t);
+  std::memcpy(at + offsetof(DiskHistory, touching), &h.touching, sizeof h.touching);
+}
+
+PairHistory get_history(const char* at) {
+  PairHistory h;
+  std::memcpy(&h.sx, at + offsetof(DiskHistory, sx), sizeof h.sx);
+  std::memcpy(&h.sy, at + offsetof(DiskHistory, sy), sizeof h.sy);
+  std::memcpy(&h.eta_n, at + offsetof(DiskHistory, eta_n), sizeof h.eta_n);
+  std::memcpy(&h.eta_t, at + offsetof(DiskHistory, eta_t), sizeof h.eta_t);
+  std::memcpy(&h.touching, at + offsetof(DiskHistory, touching), sizeof h.touching);
+  return h;
+}
+
 uint64_t fnv1a(const std::string& s) {
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) {
@@ -227,16 +239,18 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
     s.put<double>(w.neighbors.built_region.xhi);
     section("NREF", s.buf);
   }
+  std::vector<double> roll[3];  // rolling springs of HIST's records, then of each WALL side's
   {
     Writer s;
     const auto pairs = w.neighbors.touching_pairs();
-    using P = NeighborList::SavedPair;
+    using P = DiskPair;
     std::string bytes(pairs.size() * sizeof(P), '\0');
     for (size_t k = 0; k < pairs.size(); ++k) {
       char* at = bytes.data() + k * sizeof(P);
       std::memcpy(at + offsetof(P, i), &pairs[k].i, sizeof(uint32_t));
       std::memcpy(at + offsetof(P, j), &pairs[k].j, sizeof(uint32_t));
       put_history(at + offsetof(P, h), pairs[k].h);
+      roll[0].push_back(pairs[k].h.sr);
     }
     s.put<uint64_t>(pairs.size());
     s.buf += bytes;
@@ -253,11 +267,20 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
         char* at = bytes.data() + k * sizeof(WallEntry);
         std::memcpy(at + offsetof(WallEntry, i), &v[k].first, sizeof(uint32_t));
         put_history(at + offsetof(WallEntry, h), *v[k].second);
+        roll[1 + side].push_back(v[k].second->sr);
       }
       s.put<uint64_t>(v.size());
       s.buf += bytes;
     }
     section("WALL", s.buf);
+  }
+  // Rolling springs only where one is stretched, so that a scene without rolling resistance
+  // writes the same bytes as before the section existed.
+  if (std::any_of(std::begin(roll), std::end(roll),
+                  [](const auto& v) { return std::any_of(v.begin(), v.end(), [](double x) { return x != 0.0; }); })) {
+    Writer s;
+    for (const auto& v : roll) s.put_vec(v);
+    section("ROLL", s.buf);
   }
   if (!w.tools.empty()) {
     Writer s;
@@ -306,7 +329,7 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
   std::vector<uint8_t> active;
   double rxlo = 1, rxhi = 0, bxlo = 1, bxhi = 0;
   std::vector<std::string> tool_state;
-  std::vector<WallEntry> wall[2];
+  std::vector<std::pair<uint32_t, PairHistory>> wall[2];
   bool seen_end = false;
   std::vector<std::string> seen;
   size_t n = 0;
@@ -350,7 +373,8 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
     } else if (tname == "HIST") {
       const uint64_t k = r.get<uint64_t>();
       r.pos -= sizeof(uint64_t);
-      pairs = r.get_vec<NeighborList::SavedPair>(k);
+      for (const DiskPair& d : r.get_vec<DiskPair>(k))
+        pairs.push_back({d.i, d.j, get_history(reinterpret_cast<const char*>(&d.h))});
       for (const auto& p : pairs)
         if (p.i >= n || p.j >= n || p.i >= p.j)
           r.fail("pair history (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ") is not a pair i < j of the " +
@@ -359,10 +383,23 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
       for (int side = 0; side < 2; ++side) {
         const uint64_t k = r.get<uint64_t>();
         r.pos -= sizeof(uint64_t);
-        wall[side] = r.get_vec<WallEntry>(k);
-        for (const auto& e : wall[side])
+        for (const WallEntry& e : r.get_vec<WallEntry>(k)) {
           if (e.i >= n) r.fail("wall history names grain " + std::to_string(e.i) + " of " + std::to_string(n));
+          wall[side].push_back({e.i, get_history(reinterpret_cast<const char*>(&e.h))});
+        }
       }
+    } else if (tname == "ROLL") {
+      // after HIST and WALL (the writer's order): one spring per record of each
+      if (std::find(seen.begin(), seen.end(), "WALL") == seen.end()) r.fail("rolling springs before the histories");
+      std::vector<double> v = r.get_vec<double>(pairs.size());
+      if (!finite_all(v)) r.fail("a rolling spring that is not a finite number");
+      for (size_t k = 0; k < v.size(); ++k) pairs[k].h.sr = v[k];
+      for (int side = 0; side < 2; ++side) {
+        v = r.get_vec<double>(wall[side].size());
+        if (!finite_all(v)) r.fail("a rolling spring that is not a finite number");
+        for (size_t k = 0; k < v.size(); ++k) wall[side][k].second.sr = v[k];
+      }
+      if (r.pos != payload.size()) r.fail("stray bytes");
     } else if (tname == "TOOL") {
       const uint64_t k = r.get<uint64_t>();
       for (uint64_t t = 0; t < k; ++t) {
@@ -411,7 +448,7 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
   w.neighbors.y_ref = std::move(yr);
   for (int side = 0; side < 2; ++side) {
     w.wall_hist[side].clear();
-    for (const auto& e : wall[side]) w.wall_hist[side][e.i] = e.h;
+    for (const auto& [i, h] : wall[side]) w.wall_hist[side][i] = h;
   }
   // Exact continuation: rebuild the list the saved run had, keep the saved forces.
   std::vector<double> fx = w.grains.fx, fy = w.grains.fy, tq = w.grains.tq;

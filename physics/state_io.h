@@ -7,7 +7,11 @@
 //
 // Sections: "GRNS" grain arrays, "NREF" reference positions + active flags + the region now and
 // at the last list build, "HIST" pair histories, "WALL" wall histories, "TOOL" each tool's own
-// state (its Tool::save bytes, in order), "TIME" time and step, "END " (empty).
+// state (its Tool::save bytes, in order), "ROLL" (only when a rolling spring is stretched:
+// contact.rolling_friction > 0) the rolling springs of the HIST and WALL records in their order,
+// "TIME" time and step, "END " (empty).
+// A history record keeps the 40-byte layout of DiskHistory whatever PairHistory grows into, so
+// that the beds and checkpoints written before rolling resistance existed still load.
 // A truncated or corrupted file is reported with the file, the section and the byte offset.
 #pragma once
 
@@ -20,6 +24,18 @@ namespace ss {
 class World;
 
 constexpr uint32_t kStateFormatVersion = 2;
+
+// A pair history as stored in HIST, WALL and the slider's pairs (PairHistory without the rolling
+// spring, which goes in its own section or tail): 40 bytes, padding zeroed.
+struct DiskHistory {
+  double sx, sy, eta_n, eta_t;
+  uint8_t touching;
+};
+static_assert(sizeof(DiskHistory) == 40, "the stored history record is 40 bytes");
+struct PairHistory;
+// Field by field into zeroed bytes, so that a file is a function of the state alone.
+void put_history(char* at, const PairHistory& h);
+PairHistory get_history(const char* at);  // sr = 0: the caller adds the ROLL values
 
 struct StateFileError : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -319,6 +319,7 @@ void World::wall_forces(double law_dt) {
       g.fx[i] += f.fx;
       g.fy[i] += f.fy;
       g.tq[i] -= g.r[i] * f.tor;
+      g.tq[i] += f.roll;
     }
     // histories of grains that left the wall were ended by pair(); drop them
     for (auto it = hist.begin(); it != hist.end();) {

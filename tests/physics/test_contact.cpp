@@ -448,8 +448,9 @@ struct Incline {
 };
 
 template <class Place>
-Incline on_incline(double beta, double rf, double s, int n_row, double duration, Place place) {
+Incline on_incline(double beta, double rf, double s, int n_row, double duration, Place place, double mur = 0.0) {
   ss::Scene sc = hand_scene(0.5, 0.8, 2.0 * rf / kD);
+  sc.contact.rolling_friction = mur;
   ss::World w(sc);
   w.walls = false;
   const Row row = add_row(w, 0.0, 0.0, n_row, rf, s, beta);
@@ -519,6 +520,87 @@ TEST(Incline, NonRotatingBlockSticksBelowFrictionAngleAndSlidesAbove) {
   };
   const Incline roll = on_incline(35 * deg, rf, s, 200, 0.03, disk);
   EXPECT_GT(roll.moved_m, 0.5 * kD) << "35 deg: a rotating disk moved only " << roll.moved_m << " m";
+}
+
+// ------------------------------------------------------------------ rolling resistance
+
+// contact.rolling_friction = mu_r (physics/cundall_strack.h): a torque up to mu_r R_r |F_n| against
+// the relative rotation of the two grains, R_r = r_i r_j / (r_i + r_j).
+//
+// A disk (radius R = d/2) rolling without slip at v0 on the large fixed grain (radius 50 d, flat
+// on the scale of the roll, started symmetric about its top). On the cap the torque is
+// M = mu_r R_r m g, and the energy 1/2 (m + I/R^2) v^2 falls at M v / R: a constant deceleration
+// a = mu_r (R_r / R) m g / (m + I / R^2) (2/3 mu_r g R_r / R for a disk), so that it stops after
+// v0^2 / (2 a), and then stays, held by the rolling spring. Without rolling resistance it keeps
+// rolling.
+struct RollStop {
+  double distance_m = 0, predicted_m = 0, t_stop_s = 0, speed_after_m_s = 0, drift_after_m = 0;
+};
+RollStop roll_to_a_stop(double mur) {
+  ss::Scene s = hand_scene(0.5, 0.8, 100.0);
+  s.contact.rolling_friction = mur;
+  ss::World w(s);
+  w.walls = false;
+  const double R = 0.5 * kD, Rt = 50.0 * kD, v0 = 0.01, g = w.gravity();
+  const double m = mass_of(w, R), dw = m * g / s.contact.kn_N_per_m;
+  const double I = 0.5 * m * R * R, Rr = R * Rt / (R + Rt);
+  const double a_pred = (mur > 0 ? mur : 0.1) * (Rr / R) * m * g / (m + I / (R * R));
+  RollStop out;
+  out.predicted_m = v0 * v0 / (2.0 * a_pred);
+  out.t_stop_s = v0 / a_pred;
+  const double x0 = -0.5 * out.predicted_m;
+  w.grains.add(0.0, -Rt, Rt, w.areal_density(), true);
+  const uint32_t i = w.grains.add(x0, std::sqrt((R + Rt - dw) * (R + Rt - dw) - x0 * x0) - Rt, R, w.areal_density(), false);
+  EXPECT_NEAR(1.0 / w.grains.inv_I[i], I, 1e-9 * I);
+  w.grains.vx[i] = v0;
+  w.grains.w[i] = -v0 / R;  // rolling: the contact point at rest
+  w.init();
+  while (w.grains.time_s < 1.5 * out.t_stop_s) w.step();
+  out.distance_m = w.grains.x[i] - x0;
+  const double x_stop = w.grains.x[i];
+  while (w.grains.time_s < 2.0 * out.t_stop_s) w.step();
+  out.speed_after_m_s = std::hypot(w.grains.vx[i], w.grains.vy[i]);
+  out.drift_after_m = std::fabs(w.grains.x[i] - x_stop);
+  return out;
+}
+
+TEST(RollingResistance, RollingDiskStopsAtTheDistanceOfItsTorque) {
+  for (double mur : {0.05, 0.2}) {
+    const RollStop r = roll_to_a_stop(mur);
+    std::printf("mu_r = %.2f: stopped after %.4g m, predicted %.4g m (ratio %.4f); speed after %.3g m/s\n", mur,
+                r.distance_m, r.predicted_m, r.distance_m / r.predicted_m, r.speed_after_m_s);
+    EXPECT_NEAR(r.distance_m / r.predicted_m, 1.0, 0.005) << "mu_r = " << mur << ": stopped after " << r.distance_m
+                                                         << " m, predicted " << r.predicted_m << " m";
+    EXPECT_LT(r.speed_after_m_s, 1e-4 * 0.01) << "mu_r = " << mur;
+    EXPECT_LT(r.drift_after_m, 1e-4 * kD) << "mu_r = " << mur;
+  }
+  // the same roll without rolling resistance: after the time mu_r = 0.1 would take to stop, it
+  // has gone twice that distance and still rolls (a little faster: it is past the grain's top)
+  const RollStop free = roll_to_a_stop(0.0);
+  EXPECT_GT(free.distance_m, 1.4 * free.predicted_m);
+  EXPECT_GT(free.speed_after_m_s, 0.01);
+}
+
+// A disk in a seat of a dense inclined row of fixed grains of its own size (spacing 0.02 d: the
+// seat holds it only below asin(0.01) = 0.57 deg). With rolling resistance the two contacts can
+// take a torque of mu_r R_r m g cos(beta) in all, R_r = R / 2; rolling needs m g sin(beta) R, so
+// the disk rests while tan(beta) < mu_r / 2 (+ the seat's 0.57 deg): 11.9 deg at mu_r = 0.4. It
+// rests at 9 deg; at 15 deg it rolls down with the acceleration the torque leaves,
+// a = g (sin(beta) - (mu_r / 2) cos(beta)) / (1 + I / (m R^2)), 0.43 m/s^2 against 1.69 without
+// it (measured: 2.3 % below, the bumps of the row); without rolling resistance it rolls at 9 deg.
+TEST(RollingResistance, DiskOnInclinedRowRestsBelowTheRollingAngleAndRollsAbove) {
+  const double R = 0.5 * kD, rf = 0.5 * kD, s = 0.02 * kD, deg = kPi / 180.0, mur = 0.4;
+  auto disk = [&](ss::World& w, const Row& row) {
+    w.grains.add(row.seat_x(40, R), row.seat_y(40, R), R, w.areal_density(), false);
+  };
+  const Incline rest = on_incline(9 * deg, rf, s, 300, 0.03, disk, mur);
+  EXPECT_LT(std::fabs(rest.moved_m), 1e-3 * kD) << "9 deg, mu_r = 0.4: moved " << rest.moved_m << " m";
+  EXPECT_LT(rest.speed_m_s, 1e-5) << "9 deg, mu_r = 0.4";
+  const double T = 0.03, a = 9.81 * (std::sin(15 * deg) - 0.5 * mur * std::cos(15 * deg)) / 1.5;
+  const Incline roll = on_incline(15 * deg, rf, s, 300, T, disk, mur);
+  EXPECT_NEAR(roll.moved_m / (0.5 * a * T * T), 1.0, 0.05) << "15 deg, mu_r = 0.4: moved " << roll.moved_m << " m";
+  const Incline free = on_incline(9 * deg, rf, s, 300, 0.03, disk, 0.0);
+  EXPECT_GT(free.moved_m, 0.5 * kD) << "9 deg, no rolling resistance: moved only " << free.moved_m << " m";
 }
 
 }  // namespace

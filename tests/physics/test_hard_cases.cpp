@@ -8,6 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "dem_fixtures.h"
 #include "physics/energy.h"
@@ -89,6 +92,37 @@ TEST(HardCases, BaseCaseHasAClosedEnergyBalance) {
   const Outcome o = run_case({});
   expect_sound(o, 0.02, 0.03);
   EXPECT_GT(o.energy.drive_work_J, 0.0);
+}
+
+// Rolling resistance (contact.rolling_friction, an addition to the paper's model) on every contact,
+// the slider's too: its torques are in the energy account (tallied per contact as F_r v_r, the
+// rolling springs' energy with the tangential ones'), so the balance must still close. The
+// slider's state keeps its pairs' rolling springs in a tail that loads back to the same bytes.
+TEST(HardCases, RollingResistanceKeepsTheEnergyBalanceClosed) {
+  ss::Experiment ex(ss::parse_scene(kScene, "hard_case", {"contact.rolling_friction=0.2"}));
+  ex.prepare(cached_bed_options(), nullptr);
+  Outcome o;
+  o.res = ex.run(nullptr);
+  o.energy = ex.energy_account()->report(ex.world(), &ex.slider());
+  o.max_overlap_d = ex.max_overlap_m() / 0.5e-3;
+  expect_sound(o, 0.02, 0.03);
+  std::string st;
+  ex.slider().save(st);
+  const uint32_t roll_tag = 0x4C4C4F52;  // "ROLL"
+  const size_t tail = sizeof roll_tag + ex.slider().pairs().size() * sizeof(double);
+  ASSERT_GT(st.size(), tail);
+  uint32_t tag = 0;
+  std::memcpy(&tag, st.data() + st.size() - tail, sizeof tag);
+  EXPECT_EQ(tag, roll_tag) << "no rolling springs in the slider's state";
+  ex.slider().load(st, ex.world().grains.size());
+  std::string again;
+  ex.slider().save(again);
+  EXPECT_EQ(again, st);
+  // a rolling spring that is not a number is refused
+  std::string bad = st;
+  const double nan = std::nan("");
+  std::memcpy(&bad[bad.size() - sizeof(double)], &nan, sizeof nan);
+  EXPECT_THROW(ex.slider().load(bad, ex.world().grains.size()), std::runtime_error);
 }
 
 // The paper's heaviest slider (0.25 g) on the thin soft bed: at l = 8 mm, P = 613 Pa, beyond the

@@ -18,17 +18,27 @@ using namespace ss_test;
 // The Cundall-Strack law without force_block(): the pair loop calls force() lane by lane. It is a
 // second law added from outside the engine, as any new law would be (registered by name here,
 // nothing in the stepper changed).
-struct ScalarCundallStrack {
-  ss::CundallStrack cs;
+template <class Law>
+struct ScalarLaw {
+  static constexpr bool kRolling = Law::kRolling;
+  Law cs;
   void begin(const ss::PairInput& in, ss::PairHistory& h) const { cs.begin(in, h); }
   void end(ss::PairHistory& h) const { cs.end(h); }
   ss::PairForce force(const ss::PairInput& in, ss::PairHistory& h, double dt) const { return cs.force(in, h, dt); }
 };
+using ScalarCundallStrack = ScalarLaw<ss::CundallStrack>;
+using ScalarCundallStrackRolling = ScalarLaw<ss::CundallStrackRolling>;
 static_assert(ss::HasForceBlock<ss::CundallStrack>);
 static_assert(!ss::HasForceBlock<ScalarCundallStrack>);
+static_assert(ss::LawRolls<ScalarCundallStrackRolling> && !ss::LawRolls<ScalarCundallStrack>);
 
 std::unique_ptr<ss::ContactLaw> make_scalar_cundall_strack(const ss::ContactParams& p, double friction) {
-  ScalarCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, p.kt_over_kn * p.kn_N_per_m, friction}};
+  const double kt = p.kt_over_kn * p.kn_N_per_m;
+  if (p.rolling_friction > 0.0) {
+    ScalarCundallStrackRolling law{ss::CundallStrackRolling{p, p.kn_N_per_m, kt, friction, p.rolling_friction}};
+    return std::make_unique<ss::LawAdapter<ScalarCundallStrackRolling>>(law, "test_cundall_strack_scalar");
+  }
+  ScalarCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, kt, friction}};
   return std::make_unique<ss::LawAdapter<ScalarCundallStrack>>(law, "test_cundall_strack_scalar");
 }
 SANDSLIDER_REGISTER_LAW("test_cundall_strack_scalar", make_scalar_cundall_strack);
@@ -56,6 +66,12 @@ ss::CundallStrack make_law(double kt_over_kn) {
   p.kt_over_kn = kt_over_kn;
   return ss::CundallStrack{p, p.kn_N_per_m, kt_over_kn * p.kn_N_per_m, 0.8};
 }
+ss::CundallStrackRolling make_rolling_law(double kt_over_kn, double mur) {
+  ss::ContactParams p;
+  p.kt_over_kn = kt_over_kn;
+  p.rolling_friction = mur;
+  return ss::CundallStrackRolling{p, p.kn_N_per_m, kt_over_kn * p.kn_N_per_m, 0.8, mur};
+}
 
 // Random touching pairs of grains of the default size: random velocities and springs (on both
 // sides of the Coulomb cone), and a third of the pairs slow with a spring tuned onto the cone to
@@ -65,7 +81,9 @@ struct Lane {
   ss::PairInput in;
   ss::PairHistory h;
 };
-std::vector<Lane> random_lanes(const ss::CundallStrack& law, int n, double dt, uint64_t seed) {
+// With a rolling law, the rolling springs are random too, a third of them on or near their cap.
+template <class Law>
+std::vector<Lane> random_lanes(const Law& law, int n, double dt, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Lane> out;
@@ -90,11 +108,18 @@ std::vector<Lane> random_lanes(const ss::CundallStrack& law, int n, double dt, u
     if (kind == 2 && law.kt > 0.0) {
       const double eps = u(rng) < 0.2 ? 0.0 : (u(rng) - 0.5) * std::pow(10.0, -6.0 * (1.0 + u(rng)));
       for (int it = 0; it < 3; ++it) {
-        const auto c = law.core_of<true, false>(l.in, l.h, dt);
+        const auto c = law.template core_of<true, false>(l.in, l.h, dt);
         const double scale = c.fnmax / std::sqrt(c.fsq) * (1.0 + eps);
         l.h.sx *= scale;
         l.h.sy *= scale;
       }
+    }
+    if constexpr (Law::kRolling) {
+      ss::PairHistory h0 = l.h;
+      const double f = ss::CundallStrack{law.p, law.kn, law.kt, law.mu}.force(l.in, h0, 0.0).fn;
+      const double cap = law.kt > 0.0 ? law.mur * std::fabs(f) / law.kt : 0.0;
+      const double sign = u(rng) < 0.5 ? -1.0 : 1.0;
+      l.h.sr = sign * cap * (kind == 2 ? 1.0 + (u(rng) - 0.5) * 1e-3 : 2.0 * u(rng));
     }
     out.push_back(l);
   }
@@ -106,11 +131,12 @@ struct Counts {
   int flagged = 0;        // lanes handed to the exact path (near the cone)
   int capped = 0;         // lanes on the cone after the force (|F_t| = mu |F_n|)
   int flagged_inside = 0; // near the cone, yet inside it
+  int rolling_capped = 0; // rolling laws: lanes whose rolling torque is on its cap
 };
 // pred: the lanes also carry a dashpot predictor dv (contact.dashpot_velocity = predicted), a
 // tenth of the velocities or below, some of it zero.
-void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_t seed, Counts& n_,
-                                bool pred = false) {
+template <class Law>
+void expect_block_equals_scalar(const Law& law, double dt, uint64_t seed, Counts& n_, bool pred = false) {
   const int n = 3 * ss::PairBlock::kSize;
   std::vector<Lane> lanes = random_lanes(law, n, dt, seed);
   if (pred) {
@@ -148,6 +174,7 @@ void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_
       b.sy[l] = x.h.sy;
       b.eta_n[l] = x.h.eta_n;
       b.eta_t[l] = x.h.eta_t;
+      b.sr[l] = x.h.sr;
     }
     law.force_block(b, dt);
     for (int l = 0; l < b.n; ++l) {
@@ -162,6 +189,13 @@ void expect_block_equals_scalar(const ss::CundallStrack& law, double dt, uint64_
                   same_bits(b.overlap[l], f.overlap) && same_bits(b.sx_out[l], h.sx) && same_bits(b.sy_out[l], h.sy))
           << "lane " << l << " of a block of " << b.n << ", pair " << used + l << ", dt = " << dt << ": fx "
           << b.fx[l] << " vs " << f.fx << ", sx " << b.sx_out[l] << " vs " << h.sx;
+      if constexpr (Law::kRolling) {
+        ASSERT_TRUE(same_bits(b.roll[l], f.roll) && same_bits(b.sr_out[l], h.sr))
+            << "lane " << l << ": roll " << b.roll[l] << " vs " << f.roll << ", sr " << b.sr_out[l] << " vs " << h.sr;
+        const double rr = x.in.radi * x.in.radj / (x.in.radi + x.in.radj);
+        n_.rolling_capped += std::fabs(f.roll) >= law.mur * rr * std::fabs(f.fn) * (1.0 - 1e-12);
+        EXPECT_LE(std::fabs(f.roll), law.mur * rr * std::fabs(f.fn) * (1.0 + 1e-12)) << "lane " << l;
+      }
     }
     used += b.n;
     fill = fill % ss::PairBlock::kSize + 7;
@@ -186,6 +220,26 @@ TEST(PairLoop, BlockForcesAreBitwiseThoseOfTheScalarLaw) {
   EXPECT_GT(n.flagged_inside, 10);
 }
 
+// The rolling-resistance law (contact.rolling_friction > 0): its rolling lanes, on and off their
+// cap, with and without the dashpot predictor, are bitwise those of force() too, and never exceed
+// the cap mu_r R_r |F_n|.
+TEST(PairLoop, RollingBlockForcesAreBitwiseThoseOfTheScalarLaw) {
+  Counts n;
+  for (ss::Isa isa : isas()) {
+    IsaScope scope(isa);
+    SCOPED_TRACE(ss::isa_name(isa));
+    for (double kt_over_kn : {1.0 / 3.0, 0.0})
+      for (double dt : {5e-7, 0.0})
+        for (bool pred : {false, true})
+          for (uint64_t seed : {1u, 2u}) {
+            expect_block_equals_scalar(make_rolling_law(kt_over_kn, 0.1), dt, seed, n, pred && dt != 0.0);
+            if (HasFatalFailure()) return;
+          }
+  }
+  EXPECT_GT(n.rolling_capped, 100);
+  EXPECT_GT(n.capped, 50);
+}
+
 // The same with the dashpot predictor in the lanes (force() then takes its Pred path too, except
 // on the lanes whose dv is zero, where both paths must still agree).
 TEST(PairLoop, BlockForcesWithTheDashpotPredictorAreBitwiseThoseOfTheScalarLaw) {
@@ -207,9 +261,10 @@ TEST(PairLoop, BlockForcesWithTheDashpotPredictorAreBitwiseThoseOfTheScalarLaw) 
 // grains fall, land, slide and settle (neighbour-list rebuilds, contacts opening and closing).
 class PairLoopRun : public ::testing::TestWithParam<ss::DashpotVelocity> {};
 
-TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
+void expect_generic_path_runs_like_the_vectorized_law(ss::DashpotVelocity dashpot, double mur) {
   ss::Scene s = ss::parse_scene("[bed]\nlength_mm = 10\nthickness_mm = 2\nseed = 4\n", "pair_loop");
-  s.contact.dashpot_velocity = GetParam();
+  s.contact.dashpot_velocity = dashpot;
+  s.contact.rolling_friction = mur;
   ss::Scene s2 = s;
   s2.contact.law = "test_cundall_strack_scalar";
   ss::World a(s), b(s2);
@@ -232,8 +287,25 @@ TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
   ASSERT_EQ(a.neighbors.j, b.neighbors.j);
   for (size_t k = 0; k < a.neighbors.hist.size(); ++k) {
     const ss::PairHistory ha = a.neighbors.hist[k], hb = b.neighbors.hist[k];
-    ASSERT_TRUE(same_bits(ha.sx, hb.sx) && same_bits(ha.sy, hb.sy) && ha.touching == hb.touching) << "history " << k;
+    ASSERT_TRUE(same_bits(ha.sx, hb.sx) && same_bits(ha.sy, hb.sy) && same_bits(ha.sr, hb.sr) &&
+                ha.touching == hb.touching)
+        << "history " << k;
   }
+  if (mur > 0.0) {  // the rolling springs were used
+    size_t stretched = 0;
+    for (size_t k = 0; k < a.neighbors.hist.size(); ++k) stretched += a.neighbors.hist[k].sr != 0.0;
+    EXPECT_GT(stretched, 10u);
+  }
+}
+
+TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLaw) {
+  expect_generic_path_runs_like_the_vectorized_law(GetParam(), 0.0);
+}
+
+// With rolling resistance (contact.rolling_friction), whose lanes the pair loop gathers and
+// scatters only for such a law.
+TEST_P(PairLoopRun, GenericPathRunsBitwiseLikeTheVectorizedLawWithRollingResistance) {
+  expect_generic_path_runs_like_the_vectorized_law(GetParam(), 0.1);
 }
 
 // The same run with the baseline copies of the hot loops and with the AVX2 ones (the law's lanes,

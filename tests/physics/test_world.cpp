@@ -141,13 +141,16 @@ TEST(Determinism, SameSceneAndSeedGiveBitwiseIdenticalStates) {
 // saved forces, not state.
 class SavedState : public ::testing::TestWithParam<ss::DashpotVelocity> {};
 
-TEST_P(SavedState, ContinuesBitwiseLikeOneNeverSaved) {
-  ss::Scene s = falling_scene(5);
-  s.contact.dashpot_velocity = GetParam();
-  const auto fallen = fallen_world(s, 6000);  // grains still falling
+// `bytes`: the state file's.
+void expect_saved_state_continues_bitwise(const ss::Scene& s, std::string& bytes, int steps = 6000) {
+  const auto fallen = fallen_world(s, steps);  // 6000: grains still falling
   ss::World& a = *fallen;
   const std::string file = temp_path("continue");
   ss::save_state(a, file, {{"kind", "test"}});
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   ss::World b(s);
   ss::load_state(b, file);
   std::remove(file.c_str());
@@ -163,10 +166,34 @@ TEST_P(SavedState, ContinuesBitwiseLikeOneNeverSaved) {
   // the lists and their histories too
   ASSERT_EQ(a.neighbors.j, b.neighbors.j);
   ASSERT_EQ(a.neighbors.start, b.neighbors.start);
+  size_t rolling = 0;
   for (size_t k = 0; k < a.neighbors.hist.size(); ++k) {
     const auto &ha = a.neighbors.hist[k], &hb = b.neighbors.hist[k];
-    ASSERT_TRUE(ha.sx == hb.sx && ha.sy == hb.sy && ha.touching == hb.touching) << "history " << k;
+    EXPECT_TRUE(ha.sx == hb.sx && ha.sy == hb.sy && ha.sr == hb.sr && ha.touching == hb.touching) << "history " << k;
+    rolling += ha.sr != 0.0;
   }
+  if (s.contact.rolling_friction > 0.0) EXPECT_GT(rolling, 10u) << "the rolling springs should be stretched";
+  else EXPECT_EQ(rolling, 0u);
+}
+
+TEST_P(SavedState, ContinuesBitwiseLikeOneNeverSaved) {
+  ss::Scene s = falling_scene(5);
+  s.contact.dashpot_velocity = GetParam();
+  std::string bytes;
+  expect_saved_state_continues_bitwise(s, bytes);
+  // the history records keep their layout: no ROLL section without rolling resistance
+  EXPECT_EQ(bytes.find("ROLL"), std::string::npos);
+}
+
+// With rolling resistance the rolling springs are state too: they go in the ROLL section, and the
+// continuation is still bitwise that of the run never saved.
+TEST_P(SavedState, ContinuesBitwiseWithRollingResistance) {
+  ss::Scene s = falling_scene(5);
+  s.contact.dashpot_velocity = GetParam();
+  s.contact.rolling_friction = 0.2;
+  std::string bytes;
+  expect_saved_state_continues_bitwise(s, bytes, 20000);  // the first grains have landed
+  EXPECT_NE(bytes.find("ROLL"), std::string::npos);
 }
 
 INSTANTIATE_TEST_SUITE_P(Determinism, SavedState,
