@@ -224,6 +224,7 @@ std::string bed_hash(const Scene& s) {
   // existing hashes (half_step) stay valid
   if (s.contact.dashpot_velocity == DashpotVelocity::Predicted) os << ";dashpot=predicted";
   if (s.contact.rolling_friction > 0.0) os << ";mur=" << s.contact.rolling_friction;
+  if (s.bed.settle_friction >= 0.0) os << ";settle_mu=" << s.bed.settle_friction;
   const uint64_t h = fnv1a(os.str());
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
@@ -322,7 +323,21 @@ BedInfo prepare_bed(World& w, const BedOptions& opt, const ProgressFn& progress)
     w.init();
     c.step0 = w.grains.step;
   }
+  // bed.settle_friction: settle with another Coulomb coefficient (0 packs the bed densest), then
+  // the scene's own again, in every outcome, before anything is saved or returned
+  struct FrictionScope {
+    World& w;
+    bool on;
+    ~FrictionScope() {
+      if (on) w.set_grain_friction(w.scene().contact.friction);
+    }
+  } scope{w, s.bed.settle_friction >= 0.0};
+  if (scope.on) w.set_grain_friction(s.bed.settle_friction);
   const bool settled = settle_loop(w, progress, c, info);
+  if (scope.on) {
+    w.set_grain_friction(s.contact.friction);
+    scope.on = false;
+  }
   if (!settled) {
     std::string werr;
     try {

@@ -255,6 +255,12 @@ std::string dt_check(double v) {
   return {};
 }
 
+std::string settle_friction_check(double v) {
+  if (v < 0.0 && v != -1.0)
+    return "settle_friction = " + fmt_num(v) + " is neither -1 (settle with contact.friction) nor >= 0";
+  return {};
+}
+
 const std::vector<KeyDef>& registry() {
   static const std::vector<KeyDef> keys = {
       S("scene", "name", "name used in outputs and frame metadata",
@@ -287,6 +293,10 @@ const std::vector<KeyDef>& registry() {
       F("bed", "settle_max_time_s", "s", 1, gt(0),
         "settling gives up with an error after this long (>= settle_min_time_s)",
         [](Scene& s) -> double& { return s.bed.settle_max_time_s; }),
+      F("bed", "settle_friction", "", 1, ge(-1),
+        "Coulomb mu while the bed settles, which sets its packing (0: densest); -1 = contact.friction. "
+        "The run uses contact.friction",
+        [](Scene& s) -> double& { return s.bed.settle_friction; }, settle_friction_check),
       S("bed", "cache_dir", "directory of cached settled beds",
         [](Scene& s) -> std::string& { return s.bed.cache_dir; }, false, "\"\" (default location)"),
 

@@ -34,6 +34,7 @@ struct BedParams {
   double rest_speed_m_s = 1e-4;          // settled when every grain is slower than this ...
   double settle_min_time_s = 0.05;       // ... and at least this long has been simulated
   double settle_max_time_s = 2.0;        // give up (error) after this long
+  double settle_friction = -1.0;         // Coulomb mu while settling (the packing); -1 = contact.friction
   std::string cache_dir;                 // where settled beds are cached ("" = default)
 };
 

@@ -165,6 +165,8 @@ void on_threads(int threads, F&& f) {
 
 }  // namespace
 
+void World::set_grain_friction(double mu) { grain_law_ = make_contact_law(scene_.contact, mu); }
+
 World::World(const Scene& scene) : scene_(scene) {
   const auto& gp = scene_.grains;
   grain_law_ = make_contact_law(scene_.contact, scene_.contact.friction);

@@ -65,6 +65,10 @@ class World {
   double tc_min() const { return tc_min_; }
   double gravity() const { return gravity_; }
   const ContactLaw& grain_law() const { return *grain_law_; }
+  // The grain-grain (and grain-floor, side-wall) Coulomb coefficient of the law, contact.friction
+  // unless changed here: bed.settle_friction settles a bed with another one (the packing), and
+  // puts contact.friction back before the bed is saved.
+  void set_grain_friction(double mu);
   double areal_density() const { return scene_.grains.density_kg_m3 * scene_.grains.diameter_m; }
 
   // --- the data ---

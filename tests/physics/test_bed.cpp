@@ -175,6 +175,29 @@ TEST(SettledBed, PackingFractionIsInThe2DRandomRange) {
   EXPECT_NEAR(info.thickness_m, 3e-3, 0.5e-3);
 }
 
+// bed.settle_friction = 0: the grains settle without friction and pack closer than at the
+// scene's mu = 0.8 (the same seed: 0.798 above), into the 2D close range; the bed is then stepped
+// with mu = 0.8 again (a pair pushed far along its tangent is capped at 0.8 |F_n|), and its hash
+// is its own.
+TEST(SettledBed, FrictionlessSettlingPacksDenserAndTheRunKeepsItsFriction) {
+  ss::Scene s = small_bed_scene();
+  s.bed.settle_friction = 0.0;
+  EXPECT_NE(ss::bed_hash(s), ss::bed_hash(small_bed_scene()));
+  ss::World w(s);
+  const ss::BedInfo info = ss::prepare_bed(w, cached_bed_options(), nullptr);
+  EXPECT_GT(info.packing_fraction, settled_bed().info.packing_fraction + 0.02)
+      << "mu = 0 while settling: " << info.packing_fraction << ", mu = 0.8: " << settled_bed().info.packing_fraction;
+  EXPECT_LE(info.packing_fraction, 0.87);
+  const double R = 0.5 * kD;
+  ss::PairInput in{2 * R - 1e-6, 0.0, 0.0, R, R, 0.0, 0.0, 0.0, 0.0, 1e-7};
+  in.rsq = in.dx * in.dx;
+  ss::PairHistory h;
+  h.touching = 1;
+  h.sy = 1e-3;  // far beyond the cone
+  const ss::PairForce f = w.grain_law().pair(in, h, 0.0);
+  EXPECT_NEAR(std::fabs(f.ft) / std::fabs(f.fn), 0.8, 1e-9);
+}
+
 TEST(SettledBed, IsAtRestAndStaysAtRest) {
   const SettledBed& b = settled_bed();
   EXPECT_LT(b.info.max_speed_m_s, b.scene.bed.rest_speed_m_s);
