@@ -4,7 +4,7 @@
 // against the bare engine on the same grains, each output alone against the run without, and
 // optionally the same track on beds of different lengths. Figures on stdout, progress on stderr,
 // DIR/bench_features.json; the last stdout line is
-//   run_over_bare=R frames_ratio=F streamlines_ratio=S contact_forces_ratio=C recording_ratio=Q [bed_length_ratio=B bed_length_cpu_ratio=B' bed_length_grain_step_ratio=G]
+//   run_over_bare=R frames_ratio=F streamlines_ratio=S contact_forces_ratio=C recording_ratio=Q rolling_friction_ratio=W [bed_length_ratio=B bed_length_cpu_ratio=B' bed_length_grain_step_ratio=G]
 // (the output ratios: (run without outputs + the time inside the output callbacks) / run without)
 #include <cmath>
 #include <cstdio>
@@ -119,7 +119,10 @@ void run_bench_features(BenchFeaturesArgs& a) {
     std::printf(
         "(ratio: best time / the run without outputs; diff_ms/out: their difference per output; cb_*: the time "
         "inside the output callback per output, and (run without + callbacks) / run without)\n");
-    for (size_t k = 1; k < r.outputs.size(); ++k) add(r.outputs[k].name + "_ratio", r.outputs[k].hook_ratio);
+    // an output's cost is its callbacks' time (the least noisy measure); a case without outputs
+    // (rolling_friction, a physics option) has only its own run time against the run without
+    for (size_t k = 1; k < r.outputs.size(); ++k)
+      add(r.outputs[k].name + "_ratio", r.outputs[k].outputs > 0 ? r.outputs[k].hook_ratio : r.outputs[k].cpu_ratio);
   }
   if (!r.bed_lengths.empty()) {
     std::printf("bed length: the same %g mm track\n", opt.bed_track_mm);
@@ -149,8 +152,8 @@ void add_bench_features_command(CLI::App* bench) {
   CLI::App* c = bench->add_subcommand(
       "features",
       "A run pays only for what its scene asks: the run without outputs against the bare engine, each output "
-      "(frames, streamlines, contact forces, recording) alone against the run without, and optionally the same "
-      "track on beds of different lengths");
+      "(frames, streamlines, contact forces, recording) and rolling resistance alone against the run without, "
+      "and optionally the same track on beds of different lengths");
   c->add_option("scene", a->scene, "scene file (default: a built-in 100 mm x 4 mm bed, l = 12 mm, k_N = 1e3 N/m)");
   c->add_option("--set", a->opt.set, "override a scene key: section.key=value (repeatable)");
   c->add_option("--distance-mm", a->opt.distance_mm, "track of each timed run [mm]")->capture_default_str();

@@ -205,6 +205,9 @@ FeatureBenchResult run_feature_bench(const FeatureBenchOptions& opt, const Outpu
         {"streamlines", {"output.frames_every_mm=" + ev, "output.layers=grains,slider,streamlines,overlay"}},
         {"contact_forces", {"output.frames_every_mm=" + ev, "output.layers=grains,slider,forces,slider_forces,overlay"}},
         {"recording", {"output.recording_every_mm=" + ev}},
+        // not an output: the same grains with rolling resistance (contact.rolling_friction, which
+        // the pair loop handles only when asked), what the option costs the step
+        {"rolling_friction", {"contact.rolling_friction=0.1"}},
     };
     if (!opt.outputs) specs.resize(1);
     std::vector<TimedCase> cases(specs.size());

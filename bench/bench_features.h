@@ -10,7 +10,9 @@
 //   2. outputs: the same short run with each output turned on alone (PNG frames, frames with
 //      streamlines, frames with contact forces drawn, a recording), against the run without; the
 //      extra time per output and the ratio to the run without. Every case continues the same
-//      prepared state (a checkpoint), so that each integrates the very same steps.
+//      prepared state (a checkpoint), so that each integrates the very same steps. Beside them,
+//      not an output, the same run with rolling resistance (contact.rolling_friction = 0.1): what
+//      that option costs a step (its trajectory departs from the others' once it starts).
 //   3. bed length (optional): the same track on beds of different lengths (e.g. 1 m and 3 m),
 //      driven side by side in chunks as above; the drive loop's time per mm of each, and their
 //      ratio (the bed's preparation, from the cache or settled, is timed apart).
@@ -95,7 +97,7 @@ struct FeatureBenchResult {
   std::string scene;
   double active_grains_mean = 0;
   std::vector<TimedCase> engine;   // run, world, bare
-  std::vector<TimedCase> outputs;  // none, frames, streamlines, contact_forces, recording
+  std::vector<TimedCase> outputs;  // none, frames, streamlines, contact_forces, recording, rolling_friction
   std::vector<BedLengthCase> bed_lengths;
   double bed_length_ratio = 0;     // wall s/mm of the longest bed / of the shortest
   double bed_length_cpu_ratio = 0; // the same from CPU time

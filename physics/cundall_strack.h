@@ -144,23 +144,46 @@ struct CundallStrackLaw {
 
   // The rolling spring-dashpot of one pair (see the top of this file), shared by force() and
   // force_lanes() so that both give the same bits. fn_abs = |F_n|; dwi, dwj as in PairInput
-  // (read only when Pred). Writes the new spring and the torque on i.
-  template <bool Update, bool Pred>
-  static inline void rolling(double radi, double radj, double wi, double wj, double dwi, double dwj, double sr,
-                             double eta_t, double kt, double mur, double fn_abs, double dt, double& sr_out,
-                             double& roll) {
-    const double rr = radj > 0.0 ? radi * radj / (radi + radj) : radi;
+  // (read only when Pred). Writes the new spring and the torque on i, and returns whether the
+  // spring sits on its cap. With Spring = false (the vectorized lanes) a capped spring is left
+  // uncapped, and frc, vrd are handed out: force_block() then moves the few capped springs with
+  // on_cap(), because GCC keeps a loop scalar when that arithmetic has to go under a condition.
+  template <bool Update, bool Pred, bool Spring = true>
+  [[gnu::always_inline]] static inline bool rolling(double radi, double radj, double wi, double wj, double dwi,
+                                                    double dwj, double sr, double eta_t, double kt, double mur,
+                                                    double fn_abs, double dt, double& sr_out, double& roll,
+                                                    double* frc_out = nullptr, double* vrd_out = nullptr) {
+    // Branch-free for the vectorizer, which measurably gave up on each of: a division under a
+    // condition (`radj > 0 ? radi radj / (radi + radj) : radi`), std::fmin (a libm call), a
+    // select on `capped` for the force, and forms of R_r that round as r_i r_j / (r_i + r_j).
+    // With the first, a run with rolling resistance took 1.8x the time of one without; now 1.2x.
+    // R_r = r_i r_j / (r_i + r_j), or r_i at a wall (r_j = 0, q = 0).
+    const double q = radj / (radi + radj), wall = radj > 0.0 ? 0.0 : 1.0;
+    const double rr = radi * (q + wall);
     const double vr = rr * (wi - wj);
     double vrd = vr;
     if constexpr (Pred) vrd += rr * (dwi - dwj);
-    const double s = Update ? sr + vr * dt : sr;
+    double s = sr;
+    if constexpr (Update) s += vr * dt;
     const double fr = -(kt * s + eta_t * vrd);
     const double frmax = mur * fn_abs;
     const bool capped = std::fabs(fr) > frmax;
-    const double frc = capped ? std::copysign(frmax, fr) : fr;
-    sr_out = capped && kt > 0.0 ? -(frc + eta_t * vrd) / kt : s;
+    // the capped force: fr clamped to [-frmax, frmax] (max then min: maxpd, minpd)
+    const double lo = fr < -frmax ? -frmax : fr;
+    const double frc = lo > frmax ? frmax : lo;
     roll = rr * frc;
+    const bool moved = capped & (kt > 0.0);
+    if constexpr (Spring) {
+      sr_out = moved ? on_cap(frc, eta_t, vrd, kt) : s;
+    } else {
+      sr_out = s;
+      *frc_out = frc;
+      *vrd_out = vrd;
+    }
+    return moved;
   }
+  // on the cap the spring moves to where it gives the capped force (as the Coulomb one does)
+  static inline double on_cap(double frc, double eta_t, double vrd, double kt) { return -(frc + eta_t * vrd) / kt; }
 
   PairForce force(const PairInput& in, PairHistory& h, double dt) const {
     const bool update = dt != 0.0;
@@ -194,7 +217,7 @@ struct CundallStrackLaw {
 
   // What force_lanes() keeps of core() in the block's scratch for the lanes near the cone, so
   // that their cap needs no second core().
-  enum Kept { kCcel, kRinv, kFs1, kFs2, kFsq, kFnmax, kVdt1, kVdt2, kShrmag2, kKept };
+  enum Kept { kCcel, kRinv, kFs1, kFs2, kFsq, kFnmax, kVdt1, kVdt2, kShrmag2, kFrc, kVrd, kKept };
   static_assert(kKept <= PairBlock::kScratch);
 
   // The pair loop's pass 2: the shared arithmetic over all lanes (vectorized, branch-free), the
@@ -216,8 +239,12 @@ struct CundallStrackLaw {
       b.sx_out[l] = c.sx;
       b.sy_out[l] = c.sy;
       if constexpr (Rolling)
-        rolling<Update, Pred>(b.radi[l], b.radj[l], b.wi[l], b.wj[l], Pred ? b.dwi[l] : 0.0, Pred ? b.dwj[l] : 0.0,
-                              b.sr[l], b.eta_t[l], kt_, mur, std::fabs(c.ccel * c.r), dt, b.sr_out[l], b.roll[l]);
+        b.rflag[l] = rolling<Update, Pred, false>(b.radi[l], b.radj[l], b.wi[l], b.wj[l], Pred ? b.dwi[l] : 0.0,
+                                                  Pred ? b.dwj[l] : 0.0, b.sr[l], b.eta_t[l], kt_, mur,
+                                                  std::fabs(c.ccel * c.r), dt, b.sr_out[l], b.roll[l],
+                                                  &b.scratch[kFrc][l], &b.scratch[kVrd][l])
+                         ? 1.0
+                         : 0.0;
       b.flag[l] = near_cone(c.fsq, c.fnmax) ? 1.0 : 0.0;
       const double shx = Update ? b.sx[l] + c.vtr1 * dt : b.sx[l], shy = Update ? b.sy[l] + c.vtr2 * dt : b.sy[l];
       b.scratch[kCcel][l] = c.ccel;
@@ -246,15 +273,35 @@ struct CundallStrackLaw {
     else force_lanes_baseline<Update, Pred>(b, dt);
   }
 
+  // Rolling laws: the springs of the lanes on their cap moved as force() moves them, from the
+  // kept frc and vrd (listed without branches, as the near-cone lanes below).
+  void rolling_caps(PairBlock& b) const {
+    int on[PairBlock::kSize];
+    int m = 0;
+    for (int l = 0; l < b.n; ++l) {
+      on[m] = l;
+      m += b.rflag[l] != 0.0;
+    }
+    for (int q = 0; q < m; ++q) {
+      const int l = on[q];
+      b.sr_out[l] = on_cap(b.scratch[kFrc][l], b.eta_t[l], b.scratch[kVrd][l], kt);
+    }
+  }
+  template <bool Update, bool Pred>
+  void lanes_and_rolling_caps(PairBlock& b, double dt) const {
+    force_lanes_isa<Update, Pred>(b, dt);
+    if constexpr (Rolling) rolling_caps(b);
+  }
+
   // Pass 2: the lanes, then the cap of force() on the few near the cone (listed without
   // branches, so that the scan does not mispredict), from the values the lanes kept.
   void force_block(PairBlock& b, double dt) const {
     if (dt != 0.0) {
-      if (b.pred) force_lanes_isa<true, true>(b, dt);
-      else force_lanes_isa<true, false>(b, dt);
+      if (b.pred) lanes_and_rolling_caps<true, true>(b, dt);
+      else lanes_and_rolling_caps<true, false>(b, dt);
     } else {
-      if (b.pred) force_lanes_isa<false, true>(b, dt);
-      else force_lanes_isa<false, false>(b, dt);
+      if (b.pred) lanes_and_rolling_caps<false, true>(b, dt);
+      else lanes_and_rolling_caps<false, false>(b, dt);
     }
     int near[PairBlock::kSize];
     int m = 0;

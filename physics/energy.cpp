@@ -49,7 +49,7 @@ ContactTerms contact_terms(double dx, double dy, double radi, double radj, doubl
   t.power -= fs1 * vtr1 + fs2 * vtr2;
   if (mur > 0.0) {
     // rolling resistance: the torque R_r F_r on i and -R_r F_r on j, power F_r v_r (as the law)
-    const double rr = radj > 0.0 ? radi * radj / (radi + radj) : radi;
+    const double rr = radi * (radj / (radi + radj) + (radj > 0.0 ? 0.0 : 1.0));  // as the law
     const double vr = rr * (wi - wj);
     double fr = -(kt * h.sr + h.eta_t * vr);
     const double frmax = mur * std::fabs(ccel * r);

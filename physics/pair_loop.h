@@ -56,10 +56,10 @@ struct PairBlock {
   alignas(64) double fx[kSize], fy[kSize], tor[kSize], overlap[kSize];
   alignas(64) double sx_out[kSize], sy_out[kSize];
   // rolling laws only; sr zeroed so that the scalar fallback's history() never reads garbage
-  alignas(64) double sr[kSize] = {}, sr_out[kSize], roll[kSize];
+  alignas(64) double sr[kSize] = {}, sr_out[kSize], roll[kSize], rflag[kSize];
   alignas(64) double flag[kSize];  // scratch for the law
   // more scratch for the law (in the block, so that the vectorizer sees it apart from the rest)
-  static constexpr int kScratch = 9;
+  static constexpr int kScratch = 11;
   alignas(64) double scratch[kScratch][kSize];
   uint32_t i[kSize], j[kSize], k[kSize];
   int n = 0;
