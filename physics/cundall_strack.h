@@ -273,15 +273,22 @@ struct CundallStrackLaw {
     else force_lanes_baseline<Update, Pred>(b, dt);
   }
 
+  // The lanes whose flag is set, into `out` (listed without branches, so that the scan does
+  // not mispredict); returns how many.
+  static inline int flagged(const double* flag, int n, int* out) {
+    int m = 0;
+    for (int l = 0; l < n; ++l) {
+      out[m] = l;
+      m += flag[l] != 0.0;
+    }
+    return m;
+  }
+
   // Rolling laws: the springs of the lanes on their cap moved as force() moves them, from the
-  // kept frc and vrd (listed without branches, as the near-cone lanes below).
+  // kept frc and vrd.
   void rolling_caps(PairBlock& b) const {
     int on[PairBlock::kSize];
-    int m = 0;
-    for (int l = 0; l < b.n; ++l) {
-      on[m] = l;
-      m += b.rflag[l] != 0.0;
-    }
+    const int m = flagged(b.rflag, b.n, on);
     for (int q = 0; q < m; ++q) {
       const int l = on[q];
       b.sr_out[l] = on_cap(b.scratch[kFrc][l], b.eta_t[l], b.scratch[kVrd][l], kt);
@@ -293,8 +300,8 @@ struct CundallStrackLaw {
     if constexpr (Rolling) rolling_caps(b);
   }
 
-  // Pass 2: the lanes, then the cap of force() on the few near the cone (listed without
-  // branches, so that the scan does not mispredict), from the values the lanes kept.
+  // Pass 2: the lanes, then the cap of force() on the few near the cone, from the values the
+  // lanes kept.
   void force_block(PairBlock& b, double dt) const {
     if (dt != 0.0) {
       if (b.pred) lanes_and_rolling_caps<true, true>(b, dt);
@@ -304,11 +311,7 @@ struct CundallStrackLaw {
       else lanes_and_rolling_caps<false, false>(b, dt);
     }
     int near[PairBlock::kSize];
-    int m = 0;
-    for (int l = 0; l < b.n; ++l) {
-      near[m] = l;
-      m += b.flag[l] != 0.0;
-    }
+    const int m = flagged(b.flag, b.n, near);
     for (int q = 0; q < m; ++q) {
       const int l = near[q];
       const auto& k = b.scratch;
