@@ -156,11 +156,12 @@ inline void store_block(const PairBlock& b, PairOutputs& out) {
     const uint32_t k = b.k[l];
     out.fx[k] = b.fx[l];
     out.fy[k] = b.fy[l];
-    out.ti[k] = b.radi[l] * b.tor[l];
-    out.tj[k] = b.radj[l] * b.tor[l];
     if constexpr (Rolls) {
-      out.ti[k] -= b.roll[l];
-      out.tj[k] += b.roll[l];
+      out.ti[k] = b.radi[l] * b.tor[l] - b.roll[l];
+      out.tj[k] = b.radj[l] * b.tor[l] + b.roll[l];
+    } else {
+      out.ti[k] = b.radi[l] * b.tor[l];
+      out.tj[k] = b.radj[l] * b.tor[l];
     }
   }
 }
@@ -177,14 +178,15 @@ inline void scatter_block(const PairBlock& b, GrainState& g, PairHistories& H, F
     if (active[i]) {
       fx[i] += b.fx[l];
       fy[i] += b.fy[l];
-      tq[i] -= b.radi[l] * b.tor[l];
-      if constexpr (Rolls) tq[i] += b.roll[l];
+      // with rolling, the pair's torque summed first, as store_block() does for the threads
+      if constexpr (Rolls) tq[i] -= b.radi[l] * b.tor[l] - b.roll[l];
+      else tq[i] -= b.radi[l] * b.tor[l];
     }
     if (active[j]) {
       fx[j] -= b.fx[l];
       fy[j] -= b.fy[l];
-      tq[j] -= b.radj[l] * b.tor[l];
-      if constexpr (Rolls) tq[j] -= b.roll[l];
+      if constexpr (Rolls) tq[j] -= b.radj[l] * b.tor[l] + b.roll[l];
+      else tq[j] -= b.radj[l] * b.tor[l];
     }
   }
   finish_block<Rolls>(b, H, st);

@@ -7,11 +7,12 @@ namespace {
 
 using namespace ss_test;
 
-ss::Scene threads_scene(int seed, int threads, bool predicted = false) {
+ss::Scene threads_scene(int seed, int threads, bool predicted = false, double mur = 0.0) {
   ss::Scene s = ss::parse_scene(
       "[bed]\nlength_mm = 12\nthickness_mm = 2\nseed = " + std::to_string(seed) + "\n[run]\nthreads = " +
           std::to_string(threads) + "\n" + (predicted ? "[contact]\ndashpot_velocity = \"predicted\"\n" : ""),
       "threads");
+  s.contact.rolling_friction = mur;
   return s;
 }
 
@@ -20,7 +21,7 @@ ss::Scene threads_scene(int seed, int threads, bool predicted = false) {
     return ::testing::AssertionFailure() << "neighbour lists differ";
   for (size_t k = 0; k < a.neighbors.hist.size(); ++k) {
     const ss::PairHistory ha = a.neighbors.hist[k], hb = b.neighbors.hist[k];
-    if (!(ha.sx == hb.sx && ha.sy == hb.sy && ha.eta_n == hb.eta_n && ha.touching == hb.touching))
+    if (!(ha.sx == hb.sx && ha.sy == hb.sy && ha.eta_n == hb.eta_n && ha.sr == hb.sr && ha.touching == hb.touching))
       return ::testing::AssertionFailure() << "history " << k << " differs";
   }
   const ss::ForceStats &sa = a.last_stats, &sb = b.last_stats;
@@ -31,10 +32,10 @@ ss::Scene threads_scene(int seed, int threads, bool predicted = false) {
 }
 
 // Worlds with 1, 2 and 3 threads from the same deposit, compared every `chunk` steps.
-void expect_same_for_any_thread_count(bool window, bool predicted = false) {
+void expect_same_for_any_thread_count(bool window, bool predicted = false, double mur = 0.0) {
   std::vector<std::unique_ptr<ss::World>> w;
   for (int threads : {1, 2, 3}) {
-    w.push_back(std::make_unique<ss::World>(threads_scene(6, threads, predicted)));
+    w.push_back(std::make_unique<ss::World>(threads_scene(6, threads, predicted, mur)));
     ASSERT_EQ(w.back()->threads(), threads);
     ss::deposit_bed(*w.back());
     if (window) w.back()->region = ss::ActiveRegion{3e-3, 8e-3};
@@ -64,6 +65,10 @@ TEST(Threads, AnyThreadCountGivesTheSameBits) { expect_same_for_any_thread_count
 TEST(Threads, AnyThreadCountGivesTheSameBitsInAWindow) { expect_same_for_any_thread_count(true); }
 
 TEST(Threads, AnyThreadCountGivesTheSameBitsWithThePredictedDashpot) { expect_same_for_any_thread_count(true, true); }
+
+// With rolling resistance, whose torque the threaded path adds per entry with the rest of the
+// pair's torque: the serial scatter must sum it the same way.
+TEST(Threads, AnyThreadCountGivesTheSameBitsWithRollingResistance) { expect_same_for_any_thread_count(true, false, 0.2); }
 
 TEST(Threads, SceneKeyAndClamp) {
   ss::World w(threads_scene(1, 2));
