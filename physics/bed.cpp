@@ -323,20 +323,23 @@ BedInfo prepare_bed(World& w, const BedOptions& opt, const ProgressFn& progress)
     w.init();
     c.step0 = w.grains.step;
   }
-  // bed.settle_friction: settle with another Coulomb coefficient (0 packs the bed densest), then
-  // the scene's own again, in every outcome, before anything is saved or returned
+  // bed.settle_friction: settle with another Coulomb coefficient (0 packs the bed densest), and
+  // step with the scene's own again once settling ends, however it ends (the law is not part of
+  // the saved state)
   struct FrictionScope {
     World& w;
     bool on;
+    FrictionScope(World& world, double mu) : w(world), on(mu >= 0.0) {
+      if (on) w.set_grain_friction(mu);
+    }
     ~FrictionScope() {
       if (on) w.set_grain_friction(w.scene().contact.friction);
     }
-  } scope{w, s.bed.settle_friction >= 0.0};
-  if (scope.on) w.set_grain_friction(s.bed.settle_friction);
-  const bool settled = settle_loop(w, progress, c, info);
-  if (scope.on) {
-    w.set_grain_friction(s.contact.friction);
-    scope.on = false;
+  };
+  bool settled;
+  {
+    FrictionScope scope(w, s.bed.settle_friction);
+    settled = settle_loop(w, progress, c, info);
   }
   if (!settled) {
     std::string werr;

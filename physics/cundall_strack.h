@@ -184,6 +184,14 @@ struct CundallStrackLaw {
   }
   // on the cap the spring moves to where it gives the capped force (as the Coulomb one does)
   static inline double on_cap(double frc, double eta_t, double vrd, double kt) { return -(frc + eta_t * vrd) / kt; }
+  // rolling() of one pair, its history's spring updated (as core_of() is to core())
+  template <bool Update, bool Pred>
+  double rolling_of(const PairInput& in, PairHistory& h, double fn_abs, double dt) const {
+    double roll;
+    rolling<Update, Pred>(in.radi, in.radj, in.wi, in.wj, in.dwi, in.dwj, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr,
+                          roll);
+    return roll;
+  }
 
   PairForce force(const PairInput& in, PairHistory& h, double dt) const {
     const bool update = dt != 0.0;
@@ -204,13 +212,8 @@ struct CundallStrackLaw {
     f.overlap = in.radi + in.radj - c.r;
     if constexpr (Rolling) {
       const double fn_abs = std::fabs(f.fn);
-      if (update) {
-        if (pred) rolling<true, true>(in.radi, in.radj, in.wi, in.wj, in.dwi, in.dwj, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
-        else rolling<true, false>(in.radi, in.radj, in.wi, in.wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
-      } else {
-        if (pred) rolling<false, true>(in.radi, in.radj, in.wi, in.wj, in.dwi, in.dwj, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
-        else rolling<false, false>(in.radi, in.radj, in.wi, in.wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur, fn_abs, dt, h.sr, f.roll);
-      }
+      f.roll = update ? (pred ? rolling_of<true, true>(in, h, fn_abs, dt) : rolling_of<true, false>(in, h, fn_abs, dt))
+                      : (pred ? rolling_of<false, true>(in, h, fn_abs, dt) : rolling_of<false, false>(in, h, fn_abs, dt));
     }
     return f;
   }

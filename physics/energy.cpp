@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "physics/cundall_strack.h"
 #include "physics/slider.h"
 #include "physics/world.h"
 
@@ -48,13 +49,12 @@ ContactTerms contact_terms(double dx, double dy, double radi, double radj, doubl
   }
   t.power -= fs1 * vtr1 + fs2 * vtr2;
   if (mur > 0.0) {
-    // rolling resistance: the torque R_r F_r on i and -R_r F_r on j, power F_r v_r (as the law)
-    const double rr = radi * (radj / (radi + radj) + (radj > 0.0 ? 0.0 : 1.0));  // as the law
-    const double vr = rr * (wi - wj);
-    double fr = -(kt * h.sr + h.eta_t * vr);
-    const double frmax = mur * std::fabs(ccel * r);
-    if (std::fabs(fr) > frmax) fr = std::copysign(frmax, fr);
-    t.power -= fr * vr;
+    // rolling resistance: the law's own torque M on i (-M on j) with its spring left as it is
+    // (dt = 0), power M (w_i - w_j)
+    double sr = h.sr, roll = 0.0;
+    CundallStrackRolling::rolling<false, false>(radi, radj, wi, wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur,
+                                                std::fabs(ccel * r), 0.0, sr, roll);
+    t.power -= roll * (wi - wj);
   }
   return t;
 }

@@ -14,6 +14,7 @@ namespace ss {
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
+constexpr uint32_t kRollTag = 0x4C4C4F52;  // "ROLL": the state's tail of rolling springs
 
 // Disks from (x0, y0) along direction angle `ang` over `length`, spacing `pitch`, skipping the
 // first (it is the corner disk, already placed).
@@ -307,7 +308,7 @@ void Slider::save(std::string& o) const {
   }
   // Then, only when one is stretched (contact.rolling_friction > 0), the pairs' rolling springs.
   if (std::any_of(pairs_.begin(), pairs_.end(), [](const Pair& p) { return p.h.sr != 0.0; })) {
-    put<uint32_t>(o, 0x4C4C4F52);  // "ROLL"
+    put<uint32_t>(o, kRollTag);
     for (const auto& p : pairs_) put(o, p.h.sr);
   }
 }
@@ -381,7 +382,7 @@ void Slider::load(const std::string& in, size_t grains) {
   if (pos < in.size()) {  // the rolling springs, when the saved run had one stretched
     uint32_t tag = 0;
     get(in, pos, tag);
-    if (tag != 0x4C4C4F52) throw std::runtime_error("slider state: unknown tail after the contacts");
+    if (tag != kRollTag) throw std::runtime_error("slider state: unknown tail after the contacts");
     for (auto& p : pairs_) {
       get(in, pos, p.h.sr);
       if (!std::isfinite(p.h.sr)) throw std::runtime_error("slider state: a rolling spring that is not a finite number");
