@@ -22,6 +22,7 @@
 #include "app/common.h"
 #include "physics/analysis.h"
 #include "physics/experiment.h"
+#include "physics/response.h"
 
 namespace ss::app {
 namespace {
@@ -33,6 +34,9 @@ struct AnalyzeOptions {
   double window_mm = 0, step_mm = 0;
   std::string out;
   bool json = false;
+  // --kicks: the kick responses instead of the wake's stretches
+  bool kicks = false;
+  KickSetup kick;
 };
 
 struct Wake {
@@ -145,8 +149,113 @@ std::string cell(const nlohmann::json& v) {
 const char* kColumns[] = {"from_mm",      "to_mm",    "periodicity",    "wavelength_mm", "lambda_over_l", "amplitude_mm",
                           "a_over_l",     "rms_over_floor", "cycles",   "stable",        "wavelength_acf_mm", "cycle_mean_mm", "reason"};
 
+// The run's summary.json (an empty object when the folder has none or it cannot be read).
+nlohmann::json read_summary(const std::string& dir) {
+  std::ifstream js(dir + "/summary.json");
+  if (!js) return nlohmann::json::object();
+  try {
+    return nlohmann::json::parse(js);
+  } catch (const std::exception&) {
+    return nlohmann::json::object();
+  }
+}
+
+// signals.csv's x_mm and theta_deg, as the pitch on a uniform grid of the file's own spacing [rad]
+Signal read_theta(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(kBadInput, path + ": cannot open (the kick responses need the run's signals.csv)");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream hs(line);
+    std::string c;
+    while (std::getline(hs, c, ',')) head.push_back(c);
+  }
+  const auto col = [&](const char* name) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    if (it == head.end()) fail(kBadInput, path + ": line 1: no column " + std::string(name) + " (not a run's signals.csv)");
+    return static_cast<size_t>(it - head.begin());
+  };
+  const size_t cx = col("x_mm"), ct = col("theta_deg");
+  std::vector<double> x, v;
+  for (size_t ln = 2; std::getline(in, line); ++ln) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    std::string c;
+    while (std::getline(ls, c, ',')) cells.push_back(c);
+    if (cells.size() <= std::max(cx, ct)) fail(kBadInput, path + ": line " + std::to_string(ln) + ": too few columns");
+    double xv = 0, tv = 0;
+    for (auto [cell, out] : {std::pair<const std::string*, double*>{&cells[cx], &xv}, {&cells[ct], &tv}}) {
+      char* end = nullptr;
+      *out = std::strtod(cell->c_str(), &end);
+      if (end == cell->c_str() || *end != '\0' || !std::isfinite(*out))
+        fail(kBadInput, path + ": line " + std::to_string(ln) + ": \"" + *cell + "\" is not a number");
+    }
+    x.push_back(xv * 1e-3);
+    v.push_back(tv * M_PI / 180.0);
+  }
+  if (x.size() < 3) fail(kBadInput, path + ": " + std::to_string(x.size()) + " rows, too few for a response");
+  const double dx = (x.back() - x.front()) / double(x.size() - 1);
+  if (!(dx > 0)) fail(kBadInput, path + ": x_mm does not increase");
+  return resample_uniform(x, v, dx, 0.0);
+}
+
+void run_kicks(const AnalyzeOptions& o) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(o.input, ec)) fail(kBadInput, "analyze --kicks: " + o.input + " is not a run folder");
+  const nlohmann::json sum = read_summary(o.input);
+  const Wake w = read_wake(o.input);
+  KickSetup k = o.kick;
+  if (!std::isfinite(w.slider_length_mm))
+    fail(kBadInput, o.input + "/summary.json: no slider_length_mm (the kick responses are in units of l)");
+  k.slider_length_m = w.slider_length_mm * 1e-3;
+  k.grain_diameter_m = w.topo.dx_m;
+  if (sum.contains("kick") && sum["kick"].contains("responses"))
+    for (const auto& r : sum["kick"]["responses"])
+      if (r.value("kind", std::string()) == "kick") {
+        k.at_m.push_back(r.value("at_mm", 0.0) * 1e-3);
+        k.x_m.push_back(r.value("x_mm", 0.0) * 1e-3);
+      }
+  const Signal theta = read_theta(o.input + "/signals.csv");
+  const nlohmann::json j = kick_responses_json(theta, w.topo, k);
+  std::ostringstream os;
+  const bool json = o.json || (o.out.size() > 5 && o.out.substr(o.out.size() - 5) == ".json");
+  if (json) {
+    os << j.dump(2) << "\n";
+  } else {
+    os << "kind,at_mm,x_mm,to_mm,theta_growth_per_cycle,theta_growth_err,theta_lambda_over_l,theta_swings,"
+          "theta_first_swing_deg,wake_growth_per_cycle,wake_growth_err,wake_lambda_over_l,wake_swings,wake_first_swing_mm\n";
+    for (const auto& r : j["responses"]) {
+      const auto& t = r["theta"];
+      const auto& wk = r["wake"];
+      os << cell(r["kind"]) << "," << cell(r["at_mm"]) << "," << cell(r["x_mm"]) << "," << cell(r["to_mm"]) << ","
+         << cell(t["growth_per_cycle"]) << "," << cell(t["growth_err"]) << "," << cell(t["lambda_over_l"]) << ","
+         << cell(t["swings"]) << "," << cell(t["first_swing_deg"]) << "," << cell(wk["growth_per_cycle"]) << ","
+         << cell(wk["growth_err"]) << "," << cell(wk["lambda_over_l"]) << "," << cell(wk["swings"]) << ","
+         << cell(wk["first_swing_mm"]) << "\n";
+    }
+  }
+  if (o.out.empty()) {
+    std::cout << os.str() << std::flush;
+  } else {
+    try {
+      write_text_atomic(o.out, os.str());
+    } catch (const std::exception& e) {
+      fail(kOutput, e.what());
+    }
+  }
+  std::cerr << "analyze: growth per cycle " << cell(j["growth_per_cycle"]) << " +- " << cell(j["growth_err"]) << " over "
+            << j["n_fitted"].get<int>() << " response(s) of the " << j["from"].get<std::string>() << " (pitch), lambda/l "
+            << cell(j["lambda_over_l"]) << std::endl;
+}
+
+void print_kick_headline(const std::string& input);
+
 void run_analyze(const AnalyzeOptions& o) {
   if (o.input.empty()) fail(kBadInput, "analyze: give a run folder or its topography.csv");
+  if (o.kicks) return run_kicks(o);
   if (o.window_mm < 0 || !std::isfinite(o.window_mm))
     fail(kBadInput, "analyze: --window-mm " + std::to_string(o.window_mm) + " must be > 0");
   if (o.step_mm < 0 || !std::isfinite(o.step_mm)) fail(kBadInput, "analyze: --step-mm " + std::to_string(o.step_mm) + " must be > 0");
@@ -188,6 +297,7 @@ void run_analyze(const AnalyzeOptions& o) {
   }
   if (o.out.empty()) {
     std::cout << os.str() << std::flush;
+    print_kick_headline(o.input);
     return;
   }
   try {
@@ -196,6 +306,19 @@ void run_analyze(const AnalyzeOptions& o) {
     fail(kOutput, e.what());
   }
   std::cerr << "analyze: " << rows.size() << " stretch" << (rows.size() == 1 ? "" : "es") << " -> " << o.out << std::endl;
+}
+
+// After the wake's table: the run's kick response as summary.json has it (stderr, one line).
+void print_kick_headline(const std::string& input) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(input, ec)) return;
+  const nlohmann::json sum = read_summary(input);
+  if (!sum.contains("kick") || !sum["kick"].is_object()) return;
+  const auto& k = sum["kick"];
+  std::cerr << "analyze: kick response (summary.json; --kicks for each): growth per cycle "
+            << cell(k.value("growth_per_cycle", nlohmann::json())) << " +- " << cell(k.value("growth_err", nlohmann::json()))
+            << " over " << k.value("n_fitted", 0) << " response(s) of the " << k.value("from", std::string("start"))
+            << ", lambda/l " << cell(k.value("lambda_over_l", nlohmann::json())) << std::endl;
 }
 
 }  // namespace
@@ -218,6 +341,22 @@ void add_analyze_command(CLI::App& app) {
   c->add_option("--step-mm", o->step_mm, "start of one stretch to the next [mm] (default: --window-mm, no overlap)");
   c->add_option("--out,-o", o->out, "write FILE.csv or FILE.json (atomically) instead of CSV on stdout");
   c->add_flag("--json", o->json, "JSON on stdout instead of CSV");
+  c->add_flag("--kicks", o->kicks,
+              "the kick responses instead (needs a run folder: signals.csv, topography.csv, summary.json): one row per "
+              "response, the start of the drive and each kick, fitted on the pitch and on the wake");
+  c->add_option("--smoothing-over-l", o->kick.smoothing_over_l, "--kicks: moving average over this many l (at least 5 d)")
+      ->default_val(0.5)
+      ->check(CLI::PositiveNumber);
+  c->add_option("--theta-floor", o->kick.theta_floor_over_d_per_l,
+                "--kicks: the pitch's noise floor, a swing in units of d/l rad")
+      ->default_val(0.5)
+      ->check(CLI::PositiveNumber);
+  c->add_option("--wake-floor-over-d", o->kick.wake_floor_over_d, "--kicks: the wake's noise floor, a swing in units of d")
+      ->default_val(0.2)
+      ->check(CLI::PositiveNumber);
+  c->add_option("--window-over-l", o->kick.window_over_l, "--kicks: follow each response this many l at most")
+      ->default_val(10.0)
+      ->check(CLI::PositiveNumber);
   c->callback([o] {
     try {
       run_analyze(*o);

@@ -168,6 +168,12 @@ void EnergyAccount::begin(const World& w, const Slider* s) {
   imposed_work_ = 0;
   last_y_ = s ? s->y : 0.0;
   last_fy_ = s ? s->grain_fy : 0.0;
+  last_kick_ = s ? s->kick_force_N() : 0.0;
+  last_tip_y_ = 0.0;
+  if (s) {
+    double tx;
+    s->body_to_world(s->kick_bx(), s->kick_by(), tx, last_tip_y_);
+  }
   steps_ = 0;
   last_builds_ = w.neighbors.builds;
   note_freeze_zone(w);
@@ -187,6 +193,13 @@ void EnergyAccount::after_step(const World& w, const Slider* s) {
     }
     last_y_ = s->y;
     last_fy_ = s->grain_fy;
+    // a kick (kick.*): the downward force on the spatula tip works as the tip moves
+    double tx, ty;
+    s->body_to_world(s->kick_bx(), s->kick_by(), tx, ty);
+    const double fk = s->kick_force_N();
+    if (fk > 0 || last_kick_ > 0) imposed_work_ -= 0.5 * (last_kick_ + fk) * (ty - last_tip_y_);
+    last_kick_ = fk;
+    last_tip_y_ = ty;
   }
   if (tally_) {
     const double p = dissipation_power(w, s);
@@ -251,6 +264,8 @@ nlohmann::json EnergyAccount::save() const {
           {"imposed_work", imposed_work_},
           {"last_y", last_y_},
           {"last_fy", last_fy_},
+          {"last_kick", last_kick_},
+          {"last_tip_y", last_tip_y_},
           {"steps", steps_},
           {"last_builds", last_builds_},
           {"tally", tally_},
@@ -270,6 +285,8 @@ void EnergyAccount::load(const nlohmann::json& j) {
   imposed_work_ = j.at("imposed_work");
   last_y_ = j.at("last_y");
   last_fy_ = j.at("last_fy");
+  last_kick_ = j.value("last_kick", 0.0);  // checkpoints from before kicks existed
+  last_tip_y_ = j.value("last_tip_y", 0.0);
   steps_ = j.at("steps");
   last_builds_ = j.at("last_builds");
   tally_ = j.at("tally");

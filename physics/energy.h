@@ -5,8 +5,9 @@
 //
 //   W_drive    work of the drive spring on the slider, sum over steps of F_pull * dx_push
 //              (trapezoid; the spring force is horizontal, dx_push is its application point's)
-//   W_imposed  slider.mode = fixed only: work of the force that holds the slider's height while
-//              it is lowered to slider.fixed_depth_mm (m g - the grains' vertical force, times dy)
+//   W_imposed  slider.mode = fixed: work of the force that holds the slider's height while
+//              it is lowered to slider.fixed_depth_mm (m g - the grains' vertical force, times dy);
+//              kicks (kick.*): work of the downward force on the spatula tip (-F dy_tip)
 //   W_gravity  -(change of m g y) over the mobile grains and the slider's centre of mass
 //   E_kinetic  translation + rotation of the mobile grains and of the slider
 //   E_elastic  1/2 k_N overlap^2 + 1/2 k_T |s|^2 of every touching contact (grain pairs in the
@@ -54,7 +55,7 @@ double dissipation_power(const World& w, const Slider* s);
 
 struct EnergyReport {
   double drive_work_J = 0, gravity_work_J = 0;
-  double imposed_work_J = 0;         // mode fixed: work of the force that imposes the height
+  double imposed_work_J = 0;         // mode fixed: work of the force that imposes the height; and kicks' work
   double delta_kinetic_J = 0, delta_elastic_J = 0;
   double dissipated_residual_J = 0;  // W_drive + W_imposed + W_gravity - dE_kinetic - dE_elastic
   double dissipated_contacts_J = 0;  // the per-step tally D_contacts
@@ -86,6 +87,7 @@ class EnergyAccount {
   EnergyState start_;
   double drive_work_ = 0, dissipated_ = 0, window_loss_ = 0, imposed_work_ = 0;
   double last_power_ = 0, last_pull_ = 0, last_push_x_ = 0, last_y_ = 0, last_fy_ = 0;
+  double last_kick_ = 0, last_tip_y_ = 0;  // kicks: the force and the spatula tip's height last step
   uint64_t steps_ = 0, last_builds_ = 0;
   bool tally_ = true;
   // active grains near the window's edges and their kinetic energy, from the last step: those a

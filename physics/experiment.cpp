@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "physics/response.h"
 #include "physics/rigid_world.h"
 #include "physics/state_io.h"
 #include "physics/surface.h"
@@ -205,6 +206,34 @@ void Experiment::begin_drive_loop() {
   loop_.started = true;
 }
 
+nlohmann::json Experiment::kick_summary(const ExperimentResult& res) const {
+  const Scene& s = scene_;
+  KickSetup k;
+  k.slider_length_m = s.slider.length_m;
+  k.grain_diameter_m = s.grains.diameter_m;
+  k.at_m = s.kick.at_m;
+  // each kick at the slider's travel where the drive reached it
+  for (double at : s.kick.at_m) {
+    double x = kNaN;
+    for (const auto& r : res.signals)
+      if (r.drive_x_m >= at) {
+        x = r.x_m;
+        break;
+      }
+    k.x_m.push_back(std::isfinite(x) ? x : (res.signals.empty() ? 0.0 : res.signals.back().x_m));
+  }
+  Signal theta;
+  if (res.signals.size() >= 2) {
+    std::vector<double> x, v;
+    for (const auto& r : res.signals) {
+      x.push_back(r.x_m);
+      v.push_back(r.theta_rad);
+    }
+    theta = resample_uniform(x, v, s.run.signal_every_m, 0.0);
+  }
+  return kick_responses_json(theta, res.topography, k);
+}
+
 ExperimentResult Experiment::run(const ProgressFn& progress) {
   const Scene& s = scene_;
   const double d = s.grains.diameter_m;
@@ -335,6 +364,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   j["version"] = SANDSLIDER_VERSION;
   j["max_overlap_over_d"] = max_overlap_m_ / d;
   if (energy_) j["energy"] = energy_->report(w, slider_).to_json();
+  j["kick"] = kick_summary(res);
   res.summary = j;
   return res;
 }

@@ -87,6 +87,7 @@ class Experiment {
 
  private:
   SignalRow sample() const;
+  nlohmann::json kick_summary(const ExperimentResult& res) const;  // summary.json's "kick"
   int heap_count() const;
   void begin_drive_loop();
   void advance(uint64_t steps);  // World::run, keeping the energy account

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -140,7 +141,7 @@ size_t closeness(std::string_view typed, std::string_view candidate) {
 // ---------------------------------------------------------------------------------------------
 // The registry.
 
-enum class Kind { Float, Int, Bool, String, StringArray, Enum };
+enum class Kind { Float, Int, Bool, String, StringArray, Enum, FloatArray };
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -183,6 +184,7 @@ struct KeyDef {
   bool& (*b)(Scene&) = nullptr;
   std::string& (*s)(Scene&) = nullptr;
   std::vector<std::string>& (*sa)(Scene&) = nullptr;
+  std::vector<double>& (*fa)(Scene&) = nullptr;  // FloatArray: each entry scaled and range-checked as a Float
   int (*eget)(const Scene&) = nullptr;  // Enum: index into choices
   void (*eset)(Scene&, int) = nullptr;
   std::span<const std::string_view> choices;  // Enum names; StringArray allowed items
@@ -227,6 +229,13 @@ KeyDef SA(std::string_view sec, std::string_view name, std::string_view doc,
   k.choices = allowed;
   return k;
 }
+KeyDef FA(std::string_view sec, std::string_view name, std::string_view unit, double scale, Range r,
+          std::string_view doc, std::vector<double>& (*acc)(Scene&)) {
+  KeyDef k;
+  k.section = sec, k.name = name, k.unit = unit, k.kind = Kind::FloatArray, k.doc = doc;
+  k.scale = scale, k.range = r, k.fa = acc;
+  return k;
+}
 KeyDef E(std::string_view sec, std::string_view name, std::string_view doc,
          std::span<const std::string_view> names, int (*get)(const Scene&), void (*set)(Scene&, int)) {
   KeyDef k;
@@ -235,7 +244,7 @@ KeyDef E(std::string_view sec, std::string_view name, std::string_view doc,
   return k;
 }
 
-constexpr double mm = 1e-3, g = 1e-3;
+constexpr double mm = 1e-3, g = 1e-3, ms = 1e-3;
 
 constexpr std::string_view kLayers[] = {"grains", "slider",        "forces",  "heap",
                                         "speed",  "streamlines",   "slider_forces", "overlay"};
@@ -406,6 +415,16 @@ const std::vector<KeyDef>& registry() {
         "and write it to summary.json; costs one more pass over the contacts per step",
         [](Scene& s) -> bool& { return s.run.energy_balance; }),
 
+      FA("kick", "at_mm", "mm", mm, gt(0),
+         "drive distances at which the spatula tip is kicked downwards (increasing; within run.distance_mm); "
+         "[] = no kick. The response to each, and to the start of the drive, is fitted (summary.json \"kick\")",
+         [](Scene& s) -> std::vector<double>& { return s.kick.at_m; }),
+      F("kick", "force_over_mg", "", 1, open_closed(0, 100),
+        "the kick's downward force on the spatula tip, in units of the slider's weight m g",
+        [](Scene& s) -> double& { return s.kick.force_over_mg; }),
+      F("kick", "duration_ms", "ms", ms, open_closed(0, 10000), "how long each kick pushes",
+        [](Scene& s) -> double& { return s.kick.duration_s; }),
+
       F("window", "ahead_mm", "mm", mm, ge(0),
         "integrate grains this far ahead of the slider front (>= 2 d)",
         [](Scene& s) -> double& { return s.window.ahead_m; }),
@@ -513,6 +532,12 @@ std::string value_text(const KeyDef& k, Scene& s) {
     case Kind::Bool: return k.b(s) ? "true" : "false";
     case Kind::String: return quote(k.s(s));
     case Kind::Enum: return quote(k.choices[static_cast<size_t>(k.eget(s))]);
+    case Kind::FloatArray: {
+      std::string out = "[";
+      const auto& v = k.fa(s);
+      for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + fmt_num(v[i] / k.scale, 10);
+      return out + "]";
+    }
     case Kind::StringArray: {
       std::string out = "[";
       const auto& v = k.sa(s);
@@ -604,6 +629,21 @@ struct Loader {
         if (it == k.choices.end())
           fail(k, shown, "must be one of " + choices_text(k.choices, ", ") + suggest_choice(v, k.choices));
         k.eset(scene, static_cast<int>(it - k.choices.begin()));
+        break;
+      }
+      case Kind::FloatArray: {
+        const toml::array* a = n.as_array();
+        if (!a) type_error(k, n, "an array of numbers");
+        std::vector<double> out;
+        for (const auto& e : *a) {
+          if (!e.is_floating_point() && !e.is_integer()) type_error(k, n, "an array of numbers");
+          const double v = e.value<double>().value_or(0.0);
+          if (!std::isfinite(v)) fail(k, shown, "every entry must be a finite number" + unit_suffix(k));
+          if (!k.range.contains(v))
+            fail(k, shown, "entry " + fmt_num(v, 10) + " must be " + k.range.phrase() + unit_suffix(k));
+          out.push_back(v * k.scale);
+        }
+        k.fa(scene) = std::move(out);
         break;
       }
       case Kind::StringArray: {
@@ -715,14 +755,23 @@ struct Loader {
     }
     if (!parsed) {
       // Bare words, as the shell leaves them: fixed, [grains,forces], grains,forces.
-      if (k->kind == Kind::StringArray) {
+      if (k->kind == Kind::StringArray || k->kind == Kind::FloatArray) {
         std::string body = raw;
         if (body.size() >= 2 && body.front() == '[' && body.back() == ']') body = body.substr(1, body.size() - 2);
         toml::array arr;
         std::stringstream ss(body);
         std::string part;
         while (std::getline(ss, part, ','))
-          if (std::string t = trim(part); !t.empty()) arr.push_back(t);
+          if (std::string t = trim(part); !t.empty()) {
+            // numbers of a float array as numbers (100,200); anything else stays text and is
+            // refused by its type check with the value shown
+            char* end = nullptr;
+            const double v = std::strtod(t.c_str(), &end);
+            if (k->kind == Kind::FloatArray && end != t.c_str() && *end == '\0')
+              arr.push_back(v);
+            else
+              arr.push_back(t);
+          }
         o.holder.insert_or_assign("v", std::move(arr));
       } else {
         o.holder.insert_or_assign("v", raw);
@@ -764,6 +813,18 @@ struct Loader {
         fail_now(key("output", "width_px"), "must be even for video (H.264 yuv420p)");
       if (s.output.height_px % 2)
         fail_now(key("output", "height_px"), "must be even for video (H.264 yuv420p)");
+    }
+
+    if (!s.kick.at_m.empty()) {
+      const KeyDef& at = key("kick", "at_mm");
+      for (size_t i = 1; i < s.kick.at_m.size(); ++i)
+        if (!(s.kick.at_m[i] > s.kick.at_m[i - 1]))
+          fail_now(at, "must increase: " + fmt_num(s.kick.at_m[i] / mm, 10) + " follows " +
+                           fmt_num(s.kick.at_m[i - 1] / mm, 10));
+      if (s.kick.at_m.back() >= s.run.distance_m)
+        fail_now(at, "the last kick, at " + fmt_num(s.kick.at_m.back() / mm, 10) +
+                         " mm, must come before the end of the drive, [run] distance_mm = " +
+                         fmt_num(s.run.distance_m / mm, 10));
     }
 
     if (!s.slider.enabled) return;
@@ -909,6 +970,7 @@ std::vector<SceneKeyDoc> scene_key_docs() {
       case Kind::String: d.valid = k.nonempty ? "non-empty string" : "string"; break;
       case Kind::Enum: d.valid = "one of " + choices_text(k.choices, ", "); break;
       case Kind::StringArray: d.valid = "array of " + choices_text(k.choices, ", "); break;
+      case Kind::FloatArray: d.valid = "array, each " + k.range.text(); break;
     }
     out.push_back(std::move(d));
   }

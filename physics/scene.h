@@ -96,6 +96,15 @@ struct RunParams {
   bool energy_balance = false;           // keep the energy account (physics/energy.h) in summary.json
 };
 
+// Kicks (the paper's way of measuring the response in the stable regime): a brief downward force
+// on the spatula tip, at given distances of the drive. The start of the drive is analysed as a
+// response too, with or without kicks.
+struct KickParams {
+  std::vector<double> at_m;              // drive distances of the kicks (virtual point's travel)
+  double force_over_mg = 1.0;            // the downward force on the spatula tip / (m g)
+  double duration_s = 0.02;              // how long each kick pushes
+};
+
 struct WindowParams {
   double ahead_m = 20e-3;                // integrate grains this far ahead of the slider front
   double behind_m = 30e-3;               // ... and this far behind its rear
@@ -123,6 +132,7 @@ struct Scene {
   SliderParams slider;
   DriveParams drive;
   RunParams run;
+  KickParams kick;
   WindowParams window;
   OutputParams output;
 

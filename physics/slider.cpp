@@ -104,6 +104,22 @@ Slider::Slider(const Scene& s, const ContactParams& contact) {
   const double i_centroid = i_origin - mass_ * (gx * gx + gy * gy);
   const double cx = com_bx_, cy = 0.0;
   inertia_ = sp.inertia_scale * (i_centroid + mass_ * ((cx - gx) * (cx - gx) + (cy - gy) * (cy - gy)));
+  // kicks: on the spatula tip, the last front disk (slider_geometry puts them in order from the
+  // corner), or the front corner when there is no spatula
+  const SliderDisk* tip = nullptr;
+  for (const auto& dk : disks_)
+    if (dk.part == SliderDisk::Front) tip = &dk;
+  if (!tip)
+    for (const auto& dk : disks_)
+      if (dk.part == SliderDisk::Bottom && (!tip || dk.bx > tip->bx)) tip = &dk;
+  if (tip) {
+    kick_bx_ = tip->bx;
+    kick_by_ = tip->by;
+  }
+  if (s.drive.speed_m_s > 0)
+    for (double at : s.kick.at_m) kick_t_.push_back(at / s.drive.speed_m_s);
+  kick_duration_ = s.kick.duration_s;
+  kick_force_ = s.kick.force_over_mg * mass_ * 9.81;
   dwx_.resize(disks_.size());
   dwy_.resize(disks_.size());
   disk_fx.assign(disks_.size(), 0.0);
@@ -211,6 +227,13 @@ void Slider::start_drive(double speed_m_s) {
   driving = true;
 }
 
+double Slider::kick_force_N() const {
+  if (!driving) return 0.0;
+  for (double t : kick_t_)
+    if (drive_t >= t && drive_t < t + kick_duration_) return kick_force_;
+  return 0.0;
+}
+
 void Slider::accelerations(double& ax, double& ay, double& alpha) const {
   ax = (grain_fx + pull_force_N) / mass_;
   ay = grain_fy / mass_ - gravity_;
@@ -218,6 +241,15 @@ void Slider::accelerations(double& ax, double& ay, double& alpha) const {
   // drive torque about the centre of mass: r x F with F = (pull, 0)
   const double rpy = s * (push_bx_ - com_bx_) + c * push_by_;
   alpha = (grain_torque - rpy * pull_force_N) / inertia_;
+  if (!kick_t_.empty()) {
+    // a kick: F = (0, -f) at the spatula tip; its torque about the centre of mass is r_x F_y.
+    // Evaluated from the pose and the drive's time, the same in both half steps of velocity Verlet.
+    if (const double f = kick_force_N(); f > 0) {
+      const double rx = c * (kick_bx_ - com_bx_) - s * kick_by_;
+      ay -= f / mass_;
+      alpha -= rx * f / inertia_;
+    }
+  }
   if (mode_ != SliderMode::Free) alpha = 0.0;
   if (mode_ == SliderMode::Fixed) ay = 0.0;
 }

@@ -102,6 +102,12 @@ class Slider final : public Tool {
   double rear_x() const;    // smallest
   double push_x() const;
   double virtual_x() const { return drive_x0 + drive_v * drive_t; }
+  // The downward force of a kick (kick.*) acting now on the spatula tip [N]; 0 between kicks.
+  // A function of the drive's time alone, so a checkpoint needs nothing more to continue.
+  double kick_force_N() const;
+  // body-frame point where kicks push: the spatula's last disk (the front corner without one)
+  double kick_bx() const { return kick_bx_; }
+  double kick_by() const { return kick_by_; }
 
  private:
   void update_disks();
@@ -114,6 +120,9 @@ class Slider final : public Tool {
   double push_bx_ = 0, push_by_ = 0, spring_k_ = 0, gravity_ = 9.81;
   SliderMode mode_ = SliderMode::Free;
   double fixed_y_ = 0;
+  // kicks: drive times [t, t + kick_duration_) in which kick_force_ pushes down at (kick_bx_, kick_by_)
+  std::vector<double> kick_t_;
+  double kick_duration_ = 0, kick_force_ = 0, kick_bx_ = 0, kick_by_ = 0;
   std::unique_ptr<ContactLaw> law_;
   // contact.dashpot_velocity = predicted: the first half kick of this step, (dt/2) a(n), which
   // the dashpots add to v(n+1/2) (as the grains' pvx, pvy, pw)
