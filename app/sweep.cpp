@@ -651,7 +651,7 @@ Tally write_tables(const Sweep& s, const std::string& out) {
   res << "id,point";
   for (const auto& k : s.keys) res << "," << csv_field(k);
   res << ",seed,wavelength_mm,amplitude_mm,lambda_over_l,a_over_l,pressure_Pa,mean_theta_deg,periodicity,stable,"
-         "wall_seconds,status,error\n";
+         "growth_per_cycle,growth_err,kick_lambda_over_l,wall_seconds,status,error\n";
   for (size_t i = 0; i < s.runs.size(); ++i) {
     const SweepRun& r = s.runs[i];
     const RunRecord& rec = recs[i];
@@ -666,6 +666,10 @@ Tally write_tables(const Sweep& s, const std::string& out) {
         << (ok && j.contains("pressure_Pa") ? col("pressure_Pa") : fmt_double(r.pressure_Pa)) << ","
         << col("mean_theta_deg") << "," << col("periodicity") << ",";
     if (ok && j.contains("stable") && j["stable"].is_boolean()) res << (j["stable"].get<bool>() ? "true" : "false");
+    // the kick response (summary.json "kick"; absent in runs made before kicks existed)
+    const nlohmann::json kick = ok && j.contains("kick") && j["kick"].is_object() ? j["kick"] : nlohmann::json::object();
+    auto kcol = [&](const char* key) { return ok ? fmt_double(num_or_nan(kick, key)) : std::string(); };
+    res << "," << kcol("growth_per_cycle") << "," << kcol("growth_err") << "," << kcol("lambda_over_l");
     res << "," << col("wall_seconds") << ",";
     switch (rec.status) {
       case RunStatus::Ok: res << "ok,"; ++tally.ok; break;
@@ -687,11 +691,11 @@ Tally write_tables(const Sweep& s, const std::string& out) {
   pts << ",slider_length_mm,slider_mass_g,front_angle_deg,push_dx_mm,push_dy_mm,pressure_Pa,n_seeds,n_ok,n_failed,"
          "n_pending,lambda_over_l_mean,lambda_over_l_std,n_lambda,a_over_l_mean,a_over_l_std,wavelength_mm_mean,"
          "wavelength_mm_std,amplitude_mm_mean,amplitude_mm_std,periodicity_mean,periodicity_std,fraction_unstable,"
-         "mean_theta_deg_mean\n";
+         "mean_theta_deg_mean,growth_per_cycle_mean,growth_per_cycle_se,n_growth\n";
   for (size_t p = 0; p < s.points.size(); ++p) {
     const SweepRun* first = nullptr;
     size_t n = 0, ok = 0, failed = 0, pending = 0, unstable = 0;
-    Stat lam, al, wl, am, per, th;
+    Stat lam, al, wl, am, per, th, gr;
     for (size_t i = 0; i < s.runs.size(); ++i) {
       if (s.runs[i].point != p) continue;
       if (!first) first = &s.runs[i];
@@ -708,6 +712,7 @@ Tally write_tables(const Sweep& s, const std::string& out) {
       am.add(num_or_nan(j, "amplitude_mm"));
       per.add(num_or_nan(j, "periodicity"));
       th.add(num_or_nan(j, "mean_theta_deg"));
+      if (j.contains("kick") && j["kick"].is_object()) gr.add(num_or_nan(j["kick"], "growth_per_cycle"));
       if (j.contains("stable") && j["stable"].is_boolean() && !j["stable"].get<bool>()) ++unstable;
     }
     pts << p;
@@ -719,7 +724,8 @@ Tally write_tables(const Sweep& s, const std::string& out) {
         << "," << failed << "," << pending << "," << f(lam.mean()) << "," << f(lam.sd()) << "," << lam.n << ","
         << f(al.mean()) << "," << f(al.sd()) << "," << f(wl.mean()) << "," << f(wl.sd()) << "," << f(am.mean()) << ","
         << f(am.sd()) << "," << f(per.mean()) << "," << f(per.sd()) << ","
-        << (ok ? f(double(unstable) / double(ok)) : std::string()) << "," << f(th.mean()) << "\n";
+        << (ok ? f(double(unstable) / double(ok)) : std::string()) << "," << f(th.mean()) << "," << f(gr.mean()) << ","
+        << f(gr.n >= 2 ? gr.sd() / std::sqrt(double(gr.n)) : kNaN) << "," << gr.n << "\n";
   }
   write_text_atomic(out + "/results.csv", res.str());
   write_text_atomic(out + "/points.csv", pts.str());

@@ -85,6 +85,44 @@ TEST(Analyze, WholeWakeGivesTheRunsAnalysis) {
   EXPECT_NEAR(w["amplitude_mm"].get<double>(), 0.5, 0.1);
 }
 
+// --kicks: a pitch that a kick at 120 mm sets swinging (lambda 60 mm = 5 l, decaying by e^-0.5 per
+// cycle) is fitted as the run would, from signals.csv and the kick's place in summary.json.
+TEST(Analyze, KicksRefitThePitchAfterEachKick) {
+  const fs::path d = tmpdir("kicks");
+  write_run(d, 300, 0);
+  {
+    std::ofstream o(d / "signals.csv");
+    o << "x_mm,t_s,y_minus_y0_mm,theta_deg,heap_grains\n" << std::setprecision(10);
+    for (double x = 0; x <= 300; x += 0.25) {
+      const double th = 1.0 + (x >= 120 ? -3.0 * std::exp(-0.5 * (x - 120) / 60.0) * std::sin(2 * M_PI * (x - 120) / 60.0) : 0.0);
+      o << x << ',' << x / 40.0 << ",0," << th + 0.05 * rough(x) << ",0\n";
+    }
+  }
+  std::ofstream(d / "summary.json")
+      << R"({"slider_length_mm": 12.0, "kick": {"growth_per_cycle": -0.5, "growth_err": 0.1, "n_fitted": 1, "from": "kicks",)"
+      << R"( "lambda_over_l": 5.0, "responses": [{"kind": "start", "at_mm": 0, "x_mm": 0},)"
+      << R"( {"kind": "kick", "at_mm": 120, "x_mm": 120}]}})" << "\n";
+  const auto r = sh("analyze " + d.string() + " --kicks --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out.substr(0, r.out.rfind('}') + 1));
+  ASSERT_EQ(j["responses"].size(), 2u);
+  const auto& k = j["responses"][1];
+  EXPECT_EQ(k["kind"], "kick");
+  EXPECT_NEAR(k["theta"]["growth_per_cycle"].get<double>(), -0.5, 0.12) << k.dump();
+  EXPECT_NEAR(k["theta"]["wavelength_mm"].get<double>(), 60.0, 3.0);
+  EXPECT_EQ(j["from"], "kicks");
+  EXPECT_DOUBLE_EQ(j["growth_per_cycle"].get<double>(), k["theta"]["growth_per_cycle"].get<double>());
+  // the plain analysis of a folder with a kick response names it on stderr
+  const auto plain = sh("analyze " + d.string());
+  EXPECT_EQ(plain.code, 0);
+  EXPECT_NE(plain.out.find("kick response"), std::string::npos) << plain.out;
+  // a folder without signals.csv is refused naming the file
+  fs::remove(d / "signals.csv");
+  const auto bad = sh("analyze " + d.string() + " --kicks");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("signals.csv"), std::string::npos) << bad.out;
+}
+
 TEST(Analyze, StretchesTellAPeriodicPartFromARoughOne) {
   const fs::path d = tmpdir("stretches");
   write_run(d, 600, 300);  // ripples over the first half only

@@ -194,7 +194,7 @@ TEST(Sweep, RowsAndAggregatesAreCorrect) {
   const std::string header = slurp(d / "results.csv").substr(0, slurp(d / "results.csv").find('\n'));
   EXPECT_EQ(header,
             "id,point,slider.mass_g,seed,wavelength_mm,amplitude_mm,lambda_over_l,a_over_l,pressure_Pa,mean_theta_deg,"
-            "periodicity,stable,wall_seconds,status,error");
+            "periodicity,stable,growth_per_cycle,growth_err,kick_lambda_over_l,wall_seconds,status,error");
   const char* masses[] = {"0.0102", "0.0102", "0.02", "0.02"};
   const char* seeds[] = {"1", "2", "1", "2"};
   for (size_t i = 0; i < rows.size(); ++i) {
@@ -209,6 +209,14 @@ TEST(Sweep, RowsAndAggregatesAreCorrect) {
     // the row is the run's summary.json
     const auto j = read_json(d / "runs" / r.at("id") / "summary.json");
     EXPECT_DOUBLE_EQ(num(r.at("mean_theta_deg")), j["mean_theta_deg"].get<double>());
+    // the kick response's headline (here the start of the drive's: no kick in this sweep)
+    ASSERT_TRUE(j.contains("kick"));
+    EXPECT_EQ(j["kick"]["from"], "start");
+    if (j["kick"]["growth_per_cycle"].is_number()) {
+      EXPECT_DOUBLE_EQ(num(r.at("growth_per_cycle")), j["kick"]["growth_per_cycle"].get<double>());
+    } else {
+      EXPECT_EQ(r.at("growth_per_cycle"), "");
+    }
     EXPECT_EQ(j["seed"].get<int>(), std::stoi(seeds[i]));
     EXPECT_NEAR(j["slider_mass_g"].get<double>(), std::stod(masses[i]), 1e-12);
   }
@@ -230,6 +238,17 @@ TEST(Sweep, RowsAndAggregatesAreCorrect) {
     EXPECT_NEAR(num(pt.at("periodicity_std")), std::fabs(p1 - p2) / std::sqrt(2.0), 1e-12);
     int unstable = (rows[2 * p].at("stable") == "false") + (rows[2 * p + 1].at("stable") == "false");
     EXPECT_NEAR(num(pt.at("fraction_unstable")), unstable / 2.0, 1e-12);
+    int n_growth = 0;
+    double g_sum = 0;
+    for (size_t i : {2 * p, 2 * p + 1})
+      if (!rows[i].at("growth_per_cycle").empty()) {
+        ++n_growth;
+        g_sum += num(rows[i].at("growth_per_cycle"));
+      }
+    EXPECT_EQ(pt.at("n_growth"), std::to_string(n_growth));
+    if (n_growth) {
+      EXPECT_NEAR(num(pt.at("growth_per_cycle_mean")), g_sum / n_growth, 1e-9);
+    }
   }
   const auto m = read_json(d / "manifest.json");
   EXPECT_EQ(m["runs"].size(), 4u);
