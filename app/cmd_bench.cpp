@@ -265,7 +265,7 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--no-lammps", a->no_lammps, "do not run LAMMPS (ratio = nan)");
   c->add_option("--lmp", a->opt.lmp, "LAMMPS executable")->capture_default_str();
-  c->add_option("--lammps-input", a->opt.lammps_input, "LAMMPS input (default: shared/bench/lammps/in.bench)");
+  c->add_option("--lammps-input", a->opt.lammps_input, "LAMMPS input (default: bench/lammps/in.bench in the source tree)");
   c->add_option("--lammps-g", a->opt.lammps_g,
                 "gravity passed to LAMMPS in lj units (default: exactly our 9.81 m/s^2; README: 2.4462e-6)");
   c->add_option("--out,-o", a->opt.out_dir, "output folder (bench_engine.json, lammps/N*/)")->capture_default_str();

@@ -315,7 +315,7 @@ void zero_motion(GrainState& g) {
 }
 
 std::string default_lammps_input() {
-  return (fs::path(SANDSLIDER_SOURCE_DIR) / ".." / "shared" / "bench" / "lammps" / "in.bench")
+  return (fs::path(SANDSLIDER_SOURCE_DIR) / "bench" / "lammps" / "in.bench")
       .lexically_normal()
       .string();
 }

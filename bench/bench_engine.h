@@ -40,7 +40,7 @@ struct EngineBenchOptions {
   double thickness_mm = 8.4;         // bed thickness h0 (the bed length follows from N)
   bool lammps = true;
   std::string lmp = "lmp";   // LAMMPS executable (name on PATH or a path)
-  std::string lammps_input;  // "" = <source>/../shared/bench/lammps/in.bench
+  std::string lammps_input;  // "" = <source>/bench/lammps/in.bench
   std::string out_dir = "out/bench";
   std::string cache_dir;  // bed cache; "" = the default cache
   bool rebuild_bed = false;

@@ -1,4 +1,4 @@
-// LAMMPS files of the engine benchmark (../shared/bench/lammps/README.md): the bed exported as a
+// LAMMPS files of the engine benchmark (bench/lammps/README.md): the bed exported as a
 // data file (atom_style sphere, units lj scaled by the mean grain diameter d, the mass m_d of a disk
 // of diameter d and thickness d, and t0 = sqrt(m_d / k_N)), the reader of the `write_dump ...
 // custom id type x y vx vy omegaz radius` file the reference run ends with, and the parser of the
