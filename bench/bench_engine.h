@@ -1,5 +1,5 @@
 // `sandslider bench engine`: our engine against LAMMPS gran/hooke/history on the same settled bed,
-// same physics, same dt, single thread, in the same run (issue 2, "Speed"; DESIGN.md §3 table).
+// same physics, same dt, single thread, in the same run (docs/performance.md; the table of docs/design.md).
 //
 // Per bed size N:
 //   1. a settled bed of about N mobile grains from the engine's own bed code (prepare_bed, cached),

@@ -1,5 +1,6 @@
 // Coarse-grained velocity field in the slider frame, time-averaged as a ratio of averages, and the
-// time-averaged force on each slider disk. REFERENCE.md §4.1.
+// time-averaged force on each slider disk (coarse-graining after Goldhirsch, Granular Matter 12, 239
+// (2010), and Weinhart et al., Granular Matter 14, 289 (2012)).
 //
 // Kernel: 2D Gaussian phi(r) = exp(-r^2 / 2w^2) / (2 pi w^2), cut off at 3w and renormalised so
 // that its integral over the disk r < 3w is 1. Each grain contributes its area pi r_i^2 as its

@@ -1,4 +1,4 @@
-// The energy account of a run (issue 7, "Hard cases"): what went in, where it is, and what was
+// The energy account of a run (docs/hard_cases.md): what went in, where it is, and what was
 // dissipated, so that a run can show a closed balance
 //
 //   W_drive (+ W_imposed) + W_gravity = dE_kinetic + dE_elastic + D_contacts + L_window
@@ -17,7 +17,7 @@
 //              state), minus the change of the tangential springs' energy (which -F_t . v_t also
 //              contains while a contact sticks)
 //   L_window   kinetic energy of the grains frozen when they left the active window (their
-//              velocity is set to zero then: DESIGN.md §2)
+//              velocity is set to zero then: docs/design.md)
 //
 // Everything but the works, D_contacts and L_window comes from states (start and end); these are
 // accumulated after every World::step(). The residual D_residual = W_drive + W_imposed + W_gravity -

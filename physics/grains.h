@@ -1,4 +1,4 @@
-// The changing state of the grains: double-precision structure of arrays (DESIGN.md §2: float
+// The changing state of the grains: double-precision structure of arrays (docs/design.md: float
 // positions cannot resolve the overlaps). Fixed grains (the floor) have zero inverse mass.
 #pragma once
 

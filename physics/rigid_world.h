@@ -1,10 +1,10 @@
 // The Box2D side of the world, for scene queries (picking, ray casts): a b2World that mirrors the
 // floor grains, the mobile grains of a range of x, and the slider's disks as circle fixtures.
-// Nothing is ever stepped in it — the dynamics are ours, in double (DESIGN.md §3) — so it is
+// Nothing is ever stepped in it — the dynamics are ours, in double (docs/design.md) — so it is
 // synchronised on demand, before a query.
 //
 // Box2D 2.4 is tuned for objects of about one length unit and has 1 m baked in as its unit
-// (REFERENCE.md §2.1), so the mirror works in units of the mean grain diameter d: at x = 3 m
+// (b2_lengthUnitsPerMeter is a compile-time #define in b2_settings.h), so the mirror works in units of the mean grain diameter d: at x = 3 m
 // (6000 d) a float coordinate still resolves 5e-4 d, plenty for picking and bins of one d.
 #pragma once
 

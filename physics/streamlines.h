@@ -1,5 +1,5 @@
 // Evenly spaced streamlines (Jobard & Lefer 1997) of a GridField, integrated by fixed-step RK4
-// on the bilinearly interpolated field with arc-length-normalised steps. REFERENCE.md §4.2.
+// on the bilinearly interpolated field with arc-length-normalised steps.
 //
 // Lines start from seeds at d_sep beside the vertices of existing lines (and, when those run out,
 // from a seed grid of spacing d_sep); a seed is used only if no sample of another line is closer

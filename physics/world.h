@@ -7,7 +7,7 @@
 //   4. half kick of the active grains and of the tools                (velocity Verlet, part 2)
 //   5. health check: NaN or overlap beyond max_overlap_fraction d stops the run
 //
-// Only the grains inside the active region are integrated (DESIGN.md §2).
+// Only the grains inside the active region are integrated (docs/design.md, "Numbers that decide the architecture").
 #pragma once
 
 #include <algorithm>

@@ -6,7 +6,7 @@
 //
 // Properties:
 // - Even sizes only. yuv420p halves the chroma planes, so libx264 refuses odd widths/heights
-//   (REFERENCE.md §2.3). The writer does not pad: an odd size is refused in the constructor with
+//   ("width not divisible by 2" and an empty file). The writer does not pad: an odd size is refused in the constructor with
 //   a VideoError that says so (the renderer produces even sizes for video; round the frame size
 //   up to even before rendering).
 // - Colour: RGBA -> yuv420p by libswscale with BT.709 coefficients, limited (TV) range, and the

@@ -1,4 +1,5 @@
-// Known-answer tests of the Cundall-Strack contact law in the engine (REFERENCE.md §3.2-3.3):
+// Known-answer tests of the Cundall-Strack contact law in the engine (the linear spring-dashpot
+// formulas of t_c and e_n, and the Cundall-Strack gross-sliding and rolling limits):
 // normal impacts (restitution, contact duration, energy), oblique impacts in gross sliding, a disk
 // going from sliding to rolling, and stick/slip of grains on an inclined row of fixed grains.
 //
@@ -330,7 +331,8 @@ Oblique oblique_impact(double e_n, double mu, double vn, double u0, bool fixed_t
   return out;
 }
 
-// Gross sliding on a fixed grain: u0 = 2 x the threshold 3 mu (1+e) v_n (REFERENCE.md §3.3), so
+// Gross sliding on a fixed grain: u0 = 2 x the threshold 3 mu (1+e) v_n (= (1 + 1/q) mu (1+e) v_n
+// for a disk, q = 1/2), so
 // the contact slides all through the impact. Then dv_t = -mu (1+e) v_n and
 // dw = -mu (1+e) v_n / (q R), q = 1/2, whatever k_T. e = 0.9: the attractive tail adds 0.2 %
 // (attractive_tail_factor) and dt = t_c/50 costs 0.04 % on e; measured within 0.25 %; 1 % allowed.

@@ -70,7 +70,7 @@ TEST(SceneDefaults, MatchDesignInSI) {
 TEST(SceneDefaults, PressureIsMgOverLd) {
   Scene s;
   EXPECT_NEAR(s.pressure_Pa(), 0.15e-3 * 9.81 / (48e-3 * 0.5e-3), 1e-9);
-  EXPECT_NEAR(s.pressure_Pa(), 61.3, 0.1);  // DESIGN.md: 61 Pa
+  EXPECT_NEAR(s.pressure_Pa(), 61.3, 0.1);  // the paper's 61 Pa (docs/design.md)
 }
 
 TEST(SceneParse, EverySectionConvertsUnits) {
