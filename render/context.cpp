@@ -216,8 +216,7 @@ std::atomic<long> g_contexts_created{0};
 // llvmpipe allocates and frees tens of MB per frame (vertex outputs, scene bins). With glibc's
 // defaults (the mmap threshold adapts to the sizes freed, the heap top is trimmed above 2x that
 // threshold) that memory was, depending on the layers drawn, given back to the kernel after every
-// frame and faulted in again in the next one: 8 700 page faults (34 MB) per frame for 60 000
-// force chains drawn alone, and a fault costs ~11 us here, so 110 of 170 ms of the frame
+// frame and faulted in again in the next one, which then cost most of the frame's time
 // (docs/rendering.md, "Speed"). A fixed mmap threshold of 32 MB (glibc's largest) and a trim
 // threshold of 64 MB keep it in the heap. Once per process, when the first context is made, so
 // a run that draws no frame is untouched; SANDSLIDER_MALLOC_DEFAULTS set keeps glibc's defaults.

@@ -254,12 +254,10 @@ const Rgba kPanel{255, 255, 255, 215};
 // ------------------------------------------------------------------ Impl
 struct Renderer::Impl {
   // Programs: 0 disk quads, 1 segment quads, 2 textured quads; one instance array each.
-  // (Point sprites, one vertex per disk or segment, were measured: no faster for disks and 2.5x
-  // slower for chains on llvmpipe, because their bounding squares cover more pixels.)
+  // (Not point sprites: their bounding squares cover more pixels, which costs on llvmpipe.)
   // kRoundSeg: round-capped segments (force chains, streamlines) with a shader of their own,
   // the same arithmetic as kSegQuad's round branch (same pixels, checked) without the butt and
-  // arrow branches, which llvmpipe evaluates for every fragment in masked lanes: 60 000 chains
-  // alone 63 against 72 ms of CPU, the bench frame 89 against 92 (docs/rendering.md, "Speed").
+  // arrow branches, which llvmpipe evaluates for every fragment in masked lanes.
   enum { kDiskQuad = 0, kSegQuad = 1, kTexQuad = 2, kRoundSeg = 3, kPrograms = 4 };
   std::unique_ptr<OffscreenContext> ctx;
   unsigned prog[kPrograms] = {}, vao[kPrograms] = {}, vbo[3] = {};
@@ -276,14 +274,10 @@ struct Renderer::Impl {
   std::vector<SegInst> segs;
   std::vector<QuadInst> quads;
   // Batched vertex data: every item's attributes repeated for each of its vertices, one draw
-  // call per run of one program. Measured on llvmpipe (2 cores shared with other builds, so
-  // +-20 %; process CPU ms for 20 000 disks / 60 000 chains at 1920x1080, docs/rendering.md):
-  // the cost does not follow the pixels (a constant-colour shader or no blending changed
-  // nothing) but the triangles, so a disk is ONE triangle circumscribing its circle (about 45
-  // instead of 75 ms), cut out by the fragment shader with analytic AA. A chain stays a rectangle
-  // of two triangles, indexed (4 vertices, 6 indices): one enclosing triangle (twice the area)
-  // measured 140 against 75-90 ms, 6 plain vertices about 100. Instanced quads (what this began
-  // with) were not clearly slower than batched ones once the per-frame buffers were reused.
+  // call per run of one program. On llvmpipe the cost follows the triangles, not the pixels, so a
+  // disk is ONE triangle circumscribing its circle, cut out by the fragment shader with analytic
+  // AA. A chain stays a rectangle of two triangles, indexed (4 vertices, 6 indices): one enclosing
+  // triangle would cover twice the area, which costs more than the extra triangle.
   static constexpr int kVerts[3] = {3, 4, 4};  // vertices per item: disk, segment, textured quad
   unsigned ibo = 0;
   size_t ibo_quads = 0;  // quads the index buffer covers
