@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed against error (issue 7): a ladder of `sandslider run SCENE --set ...` settings, one lever
+"""Speed against error: a ladder of `sandslider run SCENE --set ...` settings, one lever
 at a time against a reference setting, then a CSV table and a PNG plot of cost against the
 relative error of lambda and a.
 

@@ -1,4 +1,4 @@
-// `sandslider bench features`: a run pays only for what its scene asks (issue 7, "Only what a
+// `sandslider bench features`: a run pays only for what its scene asks ("Only what a
 // scene needs"), measured in one process:
 //
 //   1. engine: the drive loop of a run without any output (Experiment::run), against the same

@@ -1,4 +1,4 @@
-// `sandslider bench render`: the frame time of the renderer on a synthetic view (issue 4, "Speed").
+// `sandslider bench render`: the frame time of the renderer on a synthetic view ("Speed").
 // A synthetic pile of `grains` grains with lattice-neighbour contacts (render/synthetic.h) filling
 // a width x height view, layers grains + forces + slider + overlay, written as PNG each frame
 // (atomically, with fsync, into a temporary directory that is removed afterwards). Prints ms per

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cost of the slider experiment per metre of track (issue 3's speed targets), measured here.
+"""Cost of the slider experiment per metre of track (the speed targets), measured here.
 
     python3 bench/track_speed.py [--bin build/sandslider] [--out DIR] [--cache DIR]
                                  [--scene assets/scenes/paper_fig2b.toml] [--short-mm 40] [--long-mm 120]

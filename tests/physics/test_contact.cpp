@@ -90,7 +90,7 @@ Impact normal_impact(double e_n, bool fixed_target, double steps_per_tc = 50.0,
   return out;
 }
 
-// dt = t_c/50 (brief, issue 2). Measured with this engine's velocity Verlet, whose dashpot sees
+// dt = t_c/50 (brief). Measured with this engine's velocity Verlet, whose dashpot sees
 // the half-step velocity v(n+1/2) exactly as LAMMPS's fix nve/sphere + gran/hooke/history do:
 // the error on e is first order in dt and grows with damping. Relative error of e at t_c/50:
 // e = 0.9: -0.04 %, e = 0.5: -1.5 %, e = 0.1: -4.2 % (t_c/100: -2.0 %, t_c/200: -1.0 %,

@@ -1,4 +1,4 @@
-// The hard cases of issue 7, each on a tiny, soft bed (k_N = 100 N/m, a tenth of the paper's: the
+// The hard cases (docs/hard_cases.md), each on a tiny, soft bed (k_N = 100 N/m, a tenth of the paper's: the
 // overlaps it gives are ten times the paper's, so the bounds asserted here are conservative) and a
 // short track: a heavy slider, an overhanging spatula, extreme push points, a fast drive, a bed
 // three grains thick, a dropped slider, a time step just under the refusal limit, and grains
