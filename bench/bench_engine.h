@@ -1,5 +1,5 @@
 // `sandslider bench engine`: our engine against LAMMPS gran/hooke/history on the same settled bed,
-// same physics, same dt, single thread, in the same run (issue 2, "Speed"; DESIGN.md §3 table).
+// same physics, same dt, single thread, in the same run (docs/performance.md; the table of docs/design.md).
 //
 // Per bed size N:
 //   1. a settled bed of about N mobile grains from the engine's own bed code (prepare_bed, cached),
@@ -40,7 +40,7 @@ struct EngineBenchOptions {
   double thickness_mm = 8.4;         // bed thickness h0 (the bed length follows from N)
   bool lammps = true;
   std::string lmp = "lmp";   // LAMMPS executable (name on PATH or a path)
-  std::string lammps_input;  // "" = <source>/../shared/bench/lammps/in.bench
+  std::string lammps_input;  // "" = <source>/bench/lammps/in.bench
   std::string out_dir = "out/bench";
   std::string cache_dir;  // bed cache; "" = the default cache
   bool rebuild_bed = false;
