@@ -12,6 +12,7 @@ PKGS=(
   libplplot-dev libhdf5-dev libreadline-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   lammps
+  gnuplot-nox  # the study figures of scripts/instability and scripts/stability
   clang libclang-rt-dev  # libFuzzer targets (scripts/fuzz.sh); libclang-rt-dev holds the libFuzzer runtime
 )
 missing=()
