@@ -4,6 +4,11 @@
 //   grain_steps_per_second=G lammps_grain_steps_per_second=L ratio=R
 // for the largest N.
 //
+// sandslider bench slider-lammps SCENE [--set k=v ...] [--distance-mm X] [--every-steps N]
+//                   [--check-steps N] [--from-mm X] [--no-lammps] [--lmp LMP] [--out DIR]
+// The same slider on the same bed in our engine and in LAMMPS (bench/slider_lammps.h,
+// docs/slider_vs_lammps.md): DIR/ours.csv, DIR/lammps.csv, DIR/slider_lammps.json, DIR/lammps/.
+//
 // sandslider bench render [--grains N] [--size WxH] [--frames F] [--gl osmesa|egl] [--no-run]
 // The renderer's frame time (bench/bench_render.h), PNG included, and what rendering costs a
 // run: the same short run without and with frames (run_cost below). Last stdout line:
@@ -21,6 +26,7 @@
 #include "app/run_output.h"
 #include "bench/bench_engine.h"
 #include "bench/bench_render.h"
+#include "bench/slider_lammps.h"
 #include "physics/experiment.h"
 #include "physics/state_io.h"
 #include "physics/world.h"
@@ -239,6 +245,101 @@ void run_bench_render(const BenchRenderArgs& a) {
   if (rc != 0) std::exit(kOutput);
 }
 
+struct BenchSliderArgs {
+  std::string scene, cache;
+  std::vector<std::string> set;
+  bench::SliderLammpsOptions opt;
+  bool no_lammps = false, quiet = false;
+};
+
+void run_bench_slider(BenchSliderArgs& a) {
+  Scene scene;
+  try {
+    scene = load_scene(a.scene, a.set);
+  } catch (const SceneError& e) {
+    fail(kBadInput, e.what());
+  }
+  if (!scene.slider.enabled) fail(kBadInput, a.scene + ": the scene has no [slider] table");
+  if (!(a.opt.distance_mm > 0)) fail(kUsage, "bench slider-lammps: --distance-mm must be > 0");
+  a.opt.lammps = !a.no_lammps;
+  a.opt.bed.cache_dir = a.cache;
+  if (a.opt.out_dir.empty()) a.opt.out_dir = "out/slider_lammps_" + scene.name;
+  try {
+    make_out_dir(a.opt.out_dir);
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  Progress progress("slider-lammps", a.quiet);
+  const bench::LogFn log = [&](const std::string& s) {
+    if (!a.quiet) std::cerr << "bench slider-lammps: " << s << std::endl;
+  };
+  bench::SliderLammpsResult r;
+  try {
+    r = bench::run_slider_lammps(scene, a.opt, log, progress.fn());
+  } catch (const SimulationError& e) {
+    fail(kSimulation, e.what());
+  } catch (const SceneError& e) {
+    fail(kBadInput, e.what());
+  } catch (const StateFileError& e) {
+    fail(kBadInput, e.what());
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  nlohmann::json j = r.to_json();
+  j["overrides"] = a.set;
+  j["scene_file"] = a.scene;
+  const std::string json_path = a.opt.out_dir + "/slider_lammps.json";
+  try {
+    write_text_atomic(json_path, j.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    fail(kOutput, e.what());
+  }
+  std::printf("scene %s: %llu steps of %.4g s (%.3g mm of drive), rows every %llu steps; slider m = %.4g kg, I = %.6g "
+              "kg m^2 (imposed on LAMMPS by fix rigid infile; %llu atoms), gamma_n = %.6g /s\n",
+              scene.name.c_str(), static_cast<unsigned long long>(r.steps), r.dt_s, a.opt.distance_mm,
+              static_cast<unsigned long long>(r.every), r.mass_kg, r.inertia_kg_m2,
+              static_cast<unsigned long long>(r.slider_atoms), r.gamma_n_per_s);
+  std::printf("ours %.1f s, LAMMPS %.1f s\n", r.ours_seconds, r.lammps_seconds);
+  if (!r.lammps_ran) std::printf("LAMMPS did not run: %s\n", r.lammps_note.empty() ? "--no-lammps" : r.lammps_note.c_str());
+  if (r.checked) {
+    const double d = scene.grains.diameter_m;
+    std::printf("after %llu steps: grains max |dr| = %.3g d (atom %lld), max |dv| = %.3g d/t0; slider dx = %.3g d, dy = "
+                "%.3g d, dtheta = %.3g rad (theta %.9g deg)\n",
+                static_cast<unsigned long long>(r.check_steps), r.check_max_dr_d, static_cast<long long>(r.check_max_id),
+                r.check_max_dv_lj, (r.check_lammps.x - r.check_ours.x) / d, (r.check_lammps.y - r.check_ours.y) / d,
+                r.check_lammps.theta - r.check_ours.theta, r.check_ours.theta * 180 / M_PI);
+  }
+  if (r.lammps_ran) {
+    // the series side by side: largest differences over the rows both have
+    double dth = 0, dy = 0, dpull = 0;
+    int dspat = 0, dheap = 0;
+    const size_t n = std::min(r.ours.size(), r.lammps.size());
+    for (size_t k = 0; k < n; ++k) {
+      dth = std::max(dth, std::fabs(r.ours[k].theta_rad - r.lammps[k].theta_rad));
+      dy = std::max(dy, std::fabs(r.ours[k].y_minus_y0_m - r.lammps[k].y_minus_y0_m));
+      dpull = std::max(dpull, std::fabs(r.ours[k].pull_N - r.lammps[k].pull_N));
+      dspat += r.ours[k].spatula != r.lammps[k].spatula;
+      dheap = std::max(dheap, std::abs(r.ours[k].heap - r.lammps[k].heap));
+    }
+    std::printf("series (%zu rows): max |dtheta| = %.3g deg, max |dy| = %.3g mm, max |dpull| = %.3g N, spatula differs in "
+                "%d rows, max |dS_h| = %d\n",
+                n, dth * 180 / M_PI, dy * 1e3, dpull, dspat, dheap);
+  }
+  std::printf("%-18s %14s %14s %14s\n", "mean (x >= from)", "ours", "lammps", "lammps-ours");
+  for (const char* k : {"theta_deg", "y_minus_y0_mm", "spatula_fraction", "drag_over_mg", "heap"}) {
+    const auto& t = r.table[k];
+    auto f = [](const nlohmann::json& v) {
+      if (v.is_null()) return std::string("nan");
+      char b[32];
+      std::snprintf(b, sizeof b, "%.6g", v.get<double>());
+      return std::string(b);
+    };
+    std::printf("%-18s %14s %14s %14s\n", k, f(t["ours"]).c_str(), f(t["lammps"]).c_str(), f(t["diff"]).c_str());
+  }
+  std::printf("wrote %s/ours.csv%s, %s\n", a.opt.out_dir.c_str(), r.lammps_ran ? ", lammps.csv" : "", json_path.c_str());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 void add_bench_features_command(CLI::App* bench);  // app/cmd_bench_features.cpp
@@ -277,6 +378,28 @@ void add_bench_command(CLI::App& app) {
   c->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c->callback([a] { run_bench_engine(*a); });
   add_bench_features_command(b);
+
+  auto sa = std::make_shared<BenchSliderArgs>();
+  CLI::App* sc = b->add_subcommand(
+      "slider-lammps",
+      "The same slider in LAMMPS (fix rigid, gran/hooke/history) and ours from the same rested state on the scene's "
+      "bed, the whole bed integrated; time series and a table of means side by side (docs/slider_vs_lammps.md)");
+  sc->add_option("scene", sa->scene, "scene file (TOML)")->required();
+  sc->add_option("--set", sa->set, "override a scene key: section.key=value (repeatable)");
+  sc->add_option("--distance-mm", sa->opt.distance_mm, "drive distance after the rest [mm]")->capture_default_str();
+  sc->add_option("--every-steps", sa->opt.every_steps, "a row every N steps (0 = every run.signal_every_mm of drive)")
+      ->capture_default_str();
+  sc->add_option("--check-steps", sa->opt.check_steps, "compare every grain and the slider after N steps (0 = no)")
+      ->capture_default_str();
+  sc->add_option("--from-mm", sa->opt.from_mm, "the table's means over travel >= this [mm]")->capture_default_str();
+  sc->add_flag("--keep-restitution", sa->opt.keep_restitution,
+               "keep our e_n damping per pair (LAMMPS then has the gamma_n of two mean grains)");
+  sc->add_flag("--no-lammps", sa->no_lammps, "write the LAMMPS files but do not run LAMMPS");
+  sc->add_option("--lmp", sa->opt.lmp, "LAMMPS executable")->capture_default_str();
+  sc->add_option("--out,-o", sa->opt.out_dir, "output folder (default: out/slider_lammps_<scene name>)");
+  sc->add_option("--cache", sa->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
+  sc->add_flag("--quiet,-q", sa->quiet, "no progress on stderr");
+  sc->callback([sa] { run_bench_slider(*sa); });
 
   auto r = std::make_shared<BenchRenderArgs>();
   CLI::App* rc = b->add_subcommand(

@@ -78,14 +78,6 @@ size_t count_without_contact(const World& w) {
   return n;
 }
 
-// --- LAMMPS --------------------------------------------------------------------------------
-
-struct LammpsResult {
-  bool ok = false;
-  std::string error;
-  std::vector<LoopTime> loops;
-};
-
 std::string tail_error(const std::string& log_path) {
   std::ifstream f(log_path);
   std::string line, last, err;
@@ -94,64 +86,6 @@ std::string tail_error(const std::string& log_path) {
     if (!line.empty()) last = line;
   }
   return !err.empty() ? err : last;
-}
-
-// Runs `lmp -in INPUT -screen none -nocite -log LOG -var k v ...` in `dir`, one thread, with its
-// stdout and stderr in dir/lmp.out.
-LammpsResult run_lammps(const std::string& lmp, const std::string& input, const std::string& dir,
-                        const std::vector<std::pair<std::string, std::string>>& vars, const std::string& log_path) {
-  LammpsResult res;
-  std::vector<std::string> args = {lmp, "-in", input, "-screen", "none", "-nocite", "-log", log_path};
-  for (const auto& [k, v] : vars) {
-    args.push_back("-var");
-    args.push_back(k);
-    args.push_back(v);
-  }
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const std::string out_path = dir + "/lmp.out";
-  std::fflush(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    res.error = std::string("fork failed: ") + std::strerror(errno);
-    return res;
-  }
-  if (pid == 0) {
-    if (::chdir(dir.c_str()) != 0) ::_exit(126);
-    const int fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
-    ::setenv("OMP_NUM_THREADS", "1", 1);
-    ::execvp(argv[0], argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      res.error = std::string("waitpid failed: ") + std::strerror(errno);
-      return res;
-    }
-  }
-  std::ifstream lf(log_path);
-  if (lf) res.loops = parse_loop_times(lf);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::ostringstream os;
-    if (WIFEXITED(status))
-      os << "LAMMPS exited with status " << WEXITSTATUS(status);
-    else
-      os << "LAMMPS was killed by signal " << WTERMSIG(status);
-    const std::string e = tail_error(log_path);
-    if (!e.empty()) os << " (" << log_path << ": " << e << ")";
-    os << "; its output is in " << out_path;
-    res.error = os.str();
-    return res;
-  }
-  res.ok = true;
-  return res;
 }
 
 struct Deviation {
@@ -242,6 +176,66 @@ GrainState grains_from_data(const LammpsData& data) {
   return g;
 }
 }  // namespace
+
+// --- LAMMPS --------------------------------------------------------------------------------
+
+// Runs `lmp -in INPUT -screen none -nocite -log LOG -var k v ...` in `dir`, one thread, with its
+// stdout and stderr in dir/lmp.out.
+LammpsResult run_lammps(const std::string& lmp, const std::string& input, const std::string& dir,
+                        const std::vector<std::pair<std::string, std::string>>& vars, const std::string& log_path) {
+  LammpsResult res;
+  std::vector<std::string> args = {lmp, "-in", input, "-screen", "none", "-nocite", "-log", log_path};
+  for (const auto& [k, v] : vars) {
+    args.push_back("-var");
+    args.push_back(k);
+    args.push_back(v);
+  }
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string out_path = dir + "/lmp.out";
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    res.error = std::string("fork failed: ") + std::strerror(errno);
+    return res;
+  }
+  if (pid == 0) {
+    if (::chdir(dir.c_str()) != 0) ::_exit(126);
+    const int fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      ::close(fd);
+    }
+    ::setenv("OMP_NUM_THREADS", "1", 1);
+    ::execvp(argv[0], argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      res.error = std::string("waitpid failed: ") + std::strerror(errno);
+      return res;
+    }
+  }
+  std::ifstream lf(log_path);
+  if (lf) res.loops = parse_loop_times(lf);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::ostringstream os;
+    if (WIFEXITED(status))
+      os << "LAMMPS exited with status " << WEXITSTATUS(status);
+    else
+      os << "LAMMPS was killed by signal " << WTERMSIG(status);
+    const std::string e = tail_error(log_path);
+    if (!e.empty()) os << " (" << log_path << ": " << e << ")";
+    os << "; its output is in " << out_path;
+    res.error = os.str();
+    return res;
+  }
+  res.ok = true;
+  return res;
+}
 
 // --- scene, walls --------------------------------------------------------------------------
 

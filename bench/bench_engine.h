@@ -27,6 +27,7 @@
 #include "physics/bed.h"
 #include "physics/grains.h"
 #include "physics/scene.h"
+#include "bench/lammps_io.h"
 
 namespace ss::bench {
 
@@ -105,6 +106,17 @@ size_t add_wall_grains(GrainState& g, const Scene& s);
 void zero_motion(GrainState& g);
 
 std::string default_lammps_input();
+
+// One LAMMPS process: `lmp -in INPUT -screen none -nocite -log LOG -var k v ...` run in `dir`, one
+// thread, its stdout and stderr in dir/lmp.out. ok = exit status 0; error says what went wrong
+// (with the log's last ERROR line); loops = the log's "Loop time" lines.
+struct LammpsResult {
+  bool ok = false;
+  std::string error;
+  std::vector<LoopTime> loops;
+};
+LammpsResult run_lammps(const std::string& lmp, const std::string& input, const std::string& dir,
+                        const std::vector<std::pair<std::string, std::string>>& vars, const std::string& log_path);
 // Full path of an executable (a name is searched on PATH); "" if not found.
 std::string find_executable(const std::string& name);
 // nproc and the CPU model of /proc/cpuinfo.

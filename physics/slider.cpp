@@ -227,6 +227,22 @@ void Slider::start_drive(double speed_m_s) {
   driving = true;
 }
 
+void Slider::set_state(const World& w, double x_m, double y_m, double theta_rad, double vx_m_s, double vy_m_s,
+                       double omega_rad_s) {
+  x = x_m;
+  y = y_m;
+  theta = theta_rad;
+  vx = vx_m_s;
+  vy = vy_m_s;
+  omega = omega_rad_s;
+  fixed_y_ = y;
+  gravity_ = w.gravity();
+  pairs_.clear();
+  contacts_.clear();
+  pairs_valid_ = false;
+  update_disks();
+}
+
 double Slider::kick_force_N() const {
   if (!driving) return 0.0;
   for (double t : kick_t_)

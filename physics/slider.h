@@ -38,6 +38,11 @@ class Slider final : public Tool {
   void place_on_bed(const World& w, double x_m);
   // Starts the drive: the virtual point starts at the push point's current x and moves at v.
   void start_drive(double speed_m_s);
+  // Puts the slider at this pose and velocity (of the plate middle's pose, the centre of mass's
+  // velocity) in world w with no contact history: the hand-off of a state to a fresh world
+  // (bench slider-lammps, where LAMMPS starts from the same state with no history either).
+  void set_state(const World& w, double x_m, double y_m, double theta_rad, double vx_m_s, double vy_m_s,
+                 double omega_rad_s);
 
   // Tool interface
   void first_half(World& w, double dt) override;
@@ -107,6 +112,9 @@ class Slider final : public Tool {
   double kick_force_N() const;
   // body-frame point where kicks push: the spatula's last disk (the front corner without one)
   double kick_bx() const { return kick_bx_; }
+  // body-frame push point of the drive (slider.push_dx_mm, push_dy_mm)
+  double push_bx() const { return push_bx_; }
+  double push_by() const { return push_by_; }
   double kick_by() const { return kick_by_; }
 
  private:
