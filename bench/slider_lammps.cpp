@@ -67,8 +67,7 @@ SliderRow sample(const World& w, const Slider& sl, uint64_t k, size_t n_grains, 
 
 // The data file of the grains (as write_lammps_data) and the slider's atoms; the rigid-body file.
 SliderAtoms write_slider_data(const std::string& data_path, const std::string& body_path, const GrainState& g,
-                              const Slider& sl, const LjUnits& u, double grav_unused) {
-  (void)grav_unused;
+                              const Slider& sl, const LjUnits& u) {
   SliderAtoms a;
   const double d = u.length_m, uv = u.velocity_m_s();
   const auto& disks = sl.disks();
@@ -185,10 +184,6 @@ SliderAtoms write_slider_data(const std::string& data_path, const std::string& b
   if (!b) throw std::runtime_error(body_path + ": write failed");
   return a;
 }
-
-struct LammpsScript {
-  std::string text;
-};
 
 std::string lammps_input(const Scene& s, const LjUnits& u, const SliderAtoms& a, const Slider& sl, double dt_s,
                          double gamma_n_per_s, uint64_t steps, uint64_t every, uint64_t check_steps, double grav) {
@@ -454,7 +449,7 @@ SliderLammpsResult run_slider_lammps(const Scene& scene, const SliderLammpsOptio
   const std::string dir = (fs::path(opt.out_dir) / "lammps").string();
   fs::create_directories(dir);
   const SliderAtoms atoms =
-      write_slider_data(dir + "/data.slider", dir + "/body.slider", w->grains, *sl, u, w->gravity());
+      write_slider_data(dir + "/data.slider", dir + "/body.slider", w->grains, *sl, u);
   res.slider_atoms = atoms.count;
   res.lammps_inertia_atoms_kg_m2 = atoms.equal_disks_inertia;
   {

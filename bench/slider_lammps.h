@@ -81,8 +81,6 @@ struct SliderLammpsResult {
   nlohmann::json to_json() const;
 };
 
-using SliderProgressFn = ProgressFn;
-
 SliderLammpsResult run_slider_lammps(const Scene& scene, const SliderLammpsOptions& opt, const LogFn& log,
                                      const ProgressFn& progress);
 
