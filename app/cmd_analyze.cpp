@@ -161,7 +161,7 @@ nlohmann::json read_summary(const std::string& dir) {
 }
 
 // signals.csv's x_mm and theta_deg, as the pitch on a uniform grid of the file's own spacing [rad]
-Signal read_theta(const std::string& path) {
+Signal read_theta(const std::string& path, double dx_m) {
   std::ifstream in(path);
   if (!in) fail(kBadInput, path + ": cannot open (the kick responses need the run's signals.csv)");
   std::string line;
@@ -197,7 +197,9 @@ Signal read_theta(const std::string& path) {
     v.push_back(tv * M_PI / 180.0);
   }
   if (x.size() < 3) fail(kBadInput, path + ": " + std::to_string(x.size()) + " rows, too few for a response");
-  const double dx = (x.back() - x.front()) / double(x.size() - 1);
+  // the run's own grid (summary.json's signal_every_mm), so that the refit is the run's fit;
+  // else the rows' mean spacing
+  const double dx = dx_m > 0 ? dx_m : (x.back() - x.front()) / double(x.size() - 1);
   if (!(dx > 0)) fail(kBadInput, path + ": x_mm does not increase");
   return resample_uniform(x, v, dx, 0.0);
 }
@@ -218,7 +220,9 @@ void run_kicks(const AnalyzeOptions& o) {
         k.at_m.push_back(r.value("at_mm", 0.0) * 1e-3);
         k.x_m.push_back(r.value("x_mm", 0.0) * 1e-3);
       }
-  const Signal theta = read_theta(o.input + "/signals.csv");
+  const double every = sum.contains("signal_every_mm") && sum["signal_every_mm"].is_number()
+                           ? sum["signal_every_mm"].get<double>() * 1e-3 : 0.0;
+  const Signal theta = read_theta(o.input + "/signals.csv", every);
   const nlohmann::json j = kick_responses_json(theta, w.topo, k);
   std::ostringstream os;
   const bool json = o.json || (o.out.size() > 5 && o.out.substr(o.out.size() - 5) == ".json");

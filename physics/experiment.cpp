@@ -351,6 +351,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   j["wake_length_mm"] = res.topography.length_m() * 1e3;
   j["steps"] = w.grains.step - step0;
   j["dt_s"] = w.dt();
+  j["signal_every_mm"] = s.run.signal_every_m * 1e3;  // the grid analyze --kicks refits the pitch on
   j["wall_seconds"] = wall;
   j["active_grains_mean"] = active_n ? active_sum / double(active_n) : 0.0;
   j["grain_steps_per_second"] = wall > 0 ? j["active_grains_mean"].get<double>() * double(w.grains.step - step0) / wall : 0.0;
