@@ -28,6 +28,7 @@
 #include "app/usage.h"
 #include "physics/bed.h"
 #include "physics/experiment.h"
+#include "physics/file_read.h"
 #include "physics/scene.h"
 #include "physics/state_io.h"
 
@@ -145,12 +146,14 @@ void flatten(const toml::table& t, const std::string& prefix,
   }
 }
 
-std::string read_file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SweepError(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+// A sweep or scene file is text of a few kB: a folder, a device (/dev/zero), a FIFO or a file of
+// gigabytes is refused unread, with the path and the reason.
+std::string read_file_bytes(const std::string& path, const std::string& what = "sweep file") {
+  try {
+    return read_input_file(path, what, uint64_t{16} << 20);
+  } catch (const FileReadError& e) {
+    throw SweepError(e.what());
+  }
 }
 
 std::string self_exe() {
@@ -312,7 +315,7 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
   if (!fs::is_regular_file(s.scene))
     throw SweepError(where(path, *(*sw).get("scene")) + ": [sweep] scene = " + quote_toml(*scene) + ": no such file " +
                      s.scene);
-  s.scene_digest = hex(fnv1a(read_file_bytes(s.scene)), 16);
+  s.scene_digest = hex(fnv1a(read_file_bytes(s.scene, "scene file")), 16);
   s.name = (*sw)["name"].value_or(fs::path(path).stem().string());
   s.figure = (*sw)["figure"].value_or(std::string());
   if (!s.figure.empty() && s.figure != "pressure" && s.figure != "push" && s.figure != "angle")

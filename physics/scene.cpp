@@ -6,6 +6,8 @@
 
 #include <toml++/toml.h>
 
+#include "physics/file_read.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -876,14 +878,17 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 }
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  constexpr uint64_t kMaxSceneFileBytes = uint64_t{16} << 20;
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw SceneError(path, "", "", "is a folder, not a scene file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, "", "", std::string("cannot open scene file: ") + std::strerror(errno));
-  std::stringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) throw SceneError(path, "", "", "cannot read scene file");
-  Scene s = parse_scene(buf.str(), path, overrides);
+  // a scene is a few kB of text: /dev/zero, a FIFO or a file of gigabytes is refused unread
+  std::string text;
+  try {
+    text = read_input_file(path, "scene file", kMaxSceneFileBytes);
+  } catch (const FileReadError& e) {
+    throw SceneError(path, "", "", std::string(e.what()).substr(path.size() + 2));
+  }
+  Scene s = parse_scene(text, path, overrides);
   s.path = path;
   return s;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "physics/atomic_file.h"
+#include "physics/file_read.h"
 #include "physics/world.h"
 
 namespace ss {
@@ -82,25 +83,15 @@ struct Reader {
   }
 };
 
+// A state file is loaded whole into memory: one larger than the machine's memory (or a device,
+// a FIFO, a folder) is refused before anything is allocated for it.
 std::string read_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw StateFileError(path + ": cannot open state file: " + std::strerror(errno));
-  std::string out;
-  char buf[1 << 16];
-  for (;;) {
-    const ssize_t k = ::read(fd, buf, sizeof buf);
-    if (k < 0 && errno == EINTR) continue;
-    if (k < 0) {
-      const int err = errno;
-      ::close(fd);
-      // EISDIR: a folder where the state file was expected
-      throw StateFileError(path + ": cannot read state file: " + std::strerror(err));
-    }
-    if (k == 0) break;
-    out.append(buf, static_cast<size_t>(k));
+  const uint64_t mem = machine_memory_bytes();
+  try {
+    return read_input_file(path, "state file", mem ? mem / 2 : UINT64_MAX);
+  } catch (const FileReadError& e) {
+    throw StateFileError(e.what());
   }
-  ::close(fd);
-  return out;
 }
 
 bool finite_all(const std::vector<double>& v) {
