@@ -149,6 +149,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 struct Range {
   double lo = -kInf, hi = kInf;
   bool lo_open = false, hi_open = false;
+  // hi is a bound of sanity (what no machine or experiment reaches), not of the model: a value
+  // below lo is told the lower bound alone ("must be > 0"), one above hi the whole interval
+  bool sanity_hi = false;
   bool any() const { return lo == -kInf && hi == kInf; }
   bool contains(double v) const {
     if (lo_open ? !(v > lo) : !(v >= lo)) return false;
@@ -161,8 +164,9 @@ struct Range {
     if (lo == -kInf) return (hi_open ? "< " : "<= ") + fmt_num(hi);
     return std::string(lo_open ? "(" : "[") + fmt_num(lo) + ", " + fmt_num(hi) + (hi_open ? ")" : "]");
   }
-  // For messages: "must be " + phrase().
-  std::string phrase() const {
+  // For messages: "must be " + phrase(v).
+  std::string phrase(double v) const {
+    if (sanity_hi && (lo_open ? !(v > lo) : !(v >= lo))) return (lo_open ? "> " : ">= ") + fmt_num(lo);
     bool interval = lo != -kInf && hi != kInf;
     return (interval ? "in " : "") + text();
   }
@@ -173,6 +177,10 @@ constexpr Range ge(double lo) { return {lo, kInf, false, false}; }
 constexpr Range open_interval(double lo, double hi) { return {lo, hi, true, true}; }
 constexpr Range closed_open(double lo, double hi) { return {lo, hi, false, true}; }
 constexpr Range open_closed(double lo, double hi) { return {lo, hi, true, false}; }
+// A lower bound of the model and an upper bound of sanity.
+constexpr Range gt(double lo, double hi) { return {lo, hi, true, false, true}; }
+constexpr Range ge(double lo, double hi) { return {lo, hi, false, false, true}; }
+constexpr Range closed(double lo, double hi) { return {lo, hi, false, false}; }
 
 struct KeyDef {
   std::string_view section, name, unit;
@@ -249,6 +257,13 @@ constexpr std::string_view kDashpotVelocity[] = {"half_step", "predicted"};
 
 constexpr double kPredictedDtLimit = 0.12;
 
+// Memory estimates of check_memory(), generous: a grain's state, neighbour entries, contact
+// histories and the copies made when a state is saved; a signals.csv row in memory and as text;
+// a frame's pixels in the renderer, the image and its PNG encoder.
+constexpr double kBytesPerGrain = 1024, kMaxGrains = 4294967295.0;
+constexpr double kBytesPerSignalRow = 512, kBytesPerPixel = 16;
+constexpr double kMaxFrames = 1e6;
+
 std::string dt_check(double v) {
   if (v > 0.2)
     return "dt_over_tc = " + fmt_num(v) +
@@ -268,34 +283,34 @@ const std::vector<KeyDef>& registry() {
       S("scene", "name", "name used in outputs and frame metadata",
         [](Scene& s) -> std::string& { return s.name; }, false, "file stem"),
 
-      F("grains", "diameter_mm", "mm", mm, gt(0), "mean grain diameter d",
+      F("grains", "diameter_mm", "mm", mm, gt(0, 1e3), "mean grain diameter d",
         [](Scene& s) -> double& { return s.grains.diameter_m; }),
       F("grains", "polydispersity", "", 1, closed_open(0, 1),
         "diameters uniform in [(1-p) d, (1+p) d]",
         [](Scene& s) -> double& { return s.grains.polydispersity; }),
-      F("grains", "density_kg_m3", "kg/m^3", 1, gt(0),
+      F("grains", "density_kg_m3", "kg/m^3", 1, gt(0, 1e5),
         "grain density rho (a disk of thickness d)",
         [](Scene& s) -> double& { return s.grains.density_kg_m3; }),
 
-      F("bed", "length_mm", "mm", mm, gt(0),
+      F("bed", "length_mm", "mm", mm, gt(0, 1e6),
         "bed length (at least 10 d; longer than the slider's extent when there is a slider)",
         [](Scene& s) -> double& { return s.bed.length_m; }),
-      F("bed", "thickness_mm", "mm", mm, gt(0), "target thickness h0 above the floor grains' tops",
+      F("bed", "thickness_mm", "mm", mm, gt(0, 1e4), "target thickness h0 above the floor grains' tops",
         [](Scene& s) -> double& { return s.bed.thickness_m; }),
-      F("bed", "floor_diameter_ratio", "", 1, gt(0),
+      F("bed", "floor_diameter_ratio", "", 1, gt(0, 100),
         "diameter of the fixed floor monolayer grains / d",
         [](Scene& s) -> double& { return s.bed.floor_diameter_ratio; }),
-      I("bed", "seed", "", ge(0), "RNG seed for diameters and deposition",
+      I("bed", "seed", "", ge(0, 2147483647), "RNG seed for diameters and deposition",
         [](Scene& s) -> int& { return s.bed.seed; }),
-      F("bed", "rest_speed_mm_s", "mm/s", mm, gt(0),
+      F("bed", "rest_speed_mm_s", "mm/s", mm, gt(0, 1e6),
         "the bed is settled when every grain is slower than this ...",
         [](Scene& s) -> double& { return s.bed.rest_speed_m_s; }),
-      F("bed", "settle_min_time_s", "s", 1, ge(0), "... and at least this long has been simulated",
+      F("bed", "settle_min_time_s", "s", 1, ge(0, 1e5), "... and at least this long has been simulated",
         [](Scene& s) -> double& { return s.bed.settle_min_time_s; }),
-      F("bed", "settle_max_time_s", "s", 1, gt(0),
+      F("bed", "settle_max_time_s", "s", 1, gt(0, 1e5),
         "settling gives up with an error after this long (>= settle_min_time_s)",
         [](Scene& s) -> double& { return s.bed.settle_max_time_s; }),
-      F("bed", "settle_friction", "", 1, ge(-1),
+      F("bed", "settle_friction", "", 1, ge(-1, 10),
         "Coulomb mu while the bed settles, which sets its packing (0: densest); -1 = contact.friction. "
         "The run uses contact.friction",
         [](Scene& s) -> double& { return s.bed.settle_friction; }, settle_friction_check),
@@ -304,22 +319,22 @@ const std::vector<KeyDef>& registry() {
 
       S("contact", "law", "contact-law plug-in", [](Scene& s) -> std::string& { return s.contact.law; },
         true),
-      F("contact", "kn_N_per_m", "N/m", 1, gt(0), "normal spring stiffness k_N",
+      F("contact", "kn_N_per_m", "N/m", 1, gt(0, 1e12), "normal spring stiffness k_N",
         [](Scene& s) -> double& { return s.contact.kn_N_per_m; }),
-      F("contact", "kt_over_kn", "", 1, ge(0), "tangential stiffness ratio k_T / k_N",
+      F("contact", "kt_over_kn", "", 1, ge(0, 10), "tangential stiffness ratio k_T / k_N",
         [](Scene& s) -> double& { return s.contact.kt_over_kn; }),
       F("contact", "restitution", "", 1, open_closed(0, 1),
         "normal restitution e_n of a pair (sets the normal dashpot)",
         [](Scene& s) -> double& { return s.contact.restitution; }),
-      F("contact", "gamma_n_per_s", "1/s", 1, ge(0),
+      F("contact", "gamma_n_per_s", "1/s", 1, ge(0, 1e12),
         "if > 0: LAMMPS-style damping eta_n = gamma_n m_eff instead of restitution",
         [](Scene& s) -> double& { return s.contact.gamma_n_per_s; }),
-      F("contact", "tangential_damping_ratio", "", 1, ge(0),
+      F("contact", "tangential_damping_ratio", "", 1, ge(0, 10),
         "tangential / normal damping eta_t / eta_n (LAMMPS gran/hooke: 0.5)",
         [](Scene& s) -> double& { return s.contact.tangential_damping_ratio; }),
-      F("contact", "friction", "", 1, ge(0), "Coulomb coefficient mu (grain-grain, grain-floor)",
+      F("contact", "friction", "", 1, ge(0, 10), "Coulomb coefficient mu (grain-grain, grain-floor)",
         [](Scene& s) -> double& { return s.contact.friction; }),
-      F("contact", "rolling_friction", "", 1, ge(0),
+      F("contact", "rolling_friction", "", 1, ge(0, 10),
         "rolling resistance mu_r (an addition to the paper's model; 0 = none): a torque up to mu_r R_r |F_n| "
         "against the relative rotation of a pair, R_r = r_i r_j / (r_i + r_j) (r_i at a wall), from a rolling "
         "spring with k_T and eta_t",
@@ -330,46 +345,46 @@ const std::vector<KeyDef>& registry() {
         kDashpotVelocity, [](const Scene& s) { return static_cast<int>(s.contact.dashpot_velocity); },
         [](Scene& s, int v) { s.contact.dashpot_velocity = static_cast<DashpotVelocity>(v); }),
 
-      F("slider", "length_mm", "mm", mm, gt(0),
+      F("slider", "length_mm", "mm", mm, gt(0, 1e6),
         "bottom plate length l (at least 3 slider disk diameters)",
         [](Scene& s) -> double& { return s.slider.length_m; }),
-      F("slider", "mass_g", "g", g, gt(0), "slider mass m (2D); pressure P = m g / (l d)",
+      F("slider", "mass_g", "g", g, gt(0, 1e9), "slider mass m (2D); pressure P = m g / (l d)",
         [](Scene& s) -> double& { return s.slider.mass_kg; }),
       F("slider", "front_angle_deg", "deg", 1, open_interval(0, 180),
         "front spatula angle alpha from the horizontal",
         [](Scene& s) -> double& { return s.slider.front_angle_deg; }),
-      F("slider", "front_length_over_l", "", 1, ge(0), "spatula length / l",
+      F("slider", "front_length_over_l", "", 1, ge(0, 100), "spatula length / l",
         [](Scene& s) -> double& { return s.slider.front_length_over_l; }),
       F("slider", "rear_angle_deg", "deg", 1, open_interval(0, 180),
         "rear plate angle from the horizontal",
         [](Scene& s) -> double& { return s.slider.rear_angle_deg; }),
-      F("slider", "rear_length_over_l", "", 1, ge(0), "rear plate length / l",
+      F("slider", "rear_length_over_l", "", 1, ge(0, 100), "rear plate length / l",
         [](Scene& s) -> double& { return s.slider.rear_length_over_l; }),
-      F("slider", "disk_diameter_ratio", "", 1, gt(0), "slider disk diameter / d",
+      F("slider", "disk_diameter_ratio", "", 1, gt(0, 100), "slider disk diameter / d",
         [](Scene& s) -> double& { return s.slider.disk_diameter_ratio; }),
-      F("slider", "disk_spacing_ratio", "", 1, ge(0.5),
+      F("slider", "disk_spacing_ratio", "", 1, ge(0.5, 100),
         "slider disk centre spacing / disk diameter (1 = touching)",
         [](Scene& s) -> double& { return s.slider.disk_spacing_ratio; }),
-      F("slider", "friction", "", 1, ge(0), "slider-grain Coulomb coefficient",
+      F("slider", "friction", "", 1, ge(0, 10), "slider-grain Coulomb coefficient",
         [](Scene& s) -> double& { return s.slider.friction; }),
-      F("slider", "com_dx_mm", "mm", mm, any_value(),
+      F("slider", "com_dx_mm", "mm", mm, closed(-1e6, 1e6),
         "centre-of-mass offset from the middle of the bottom plate (+ = front)",
         [](Scene& s) -> double& { return s.slider.com_dx_m; }),
-      F("slider", "inertia_scale", "", 1, gt(0), "moment of inertia / the geometric one",
+      F("slider", "inertia_scale", "", 1, gt(0, 1e6), "moment of inertia / the geometric one",
         [](Scene& s) -> double& { return s.slider.inertia_scale; }),
-      F("slider", "push_dx_mm", "mm", mm, any_value(),
+      F("slider", "push_dx_mm", "mm", mm, closed(-1e6, 1e6),
         "push point x, from the middle of the bottom plate (+ = front)",
         [](Scene& s) -> double& { return s.slider.push_dx_m; }),
-      F("slider", "push_dy_mm", "mm", mm, any_value(),
+      F("slider", "push_dy_mm", "mm", mm, closed(-1e6, 1e6),
         "push point y, from the middle of the bottom plate (+ = up)",
         [](Scene& s) -> double& { return s.slider.push_dy_m; }),
-      F("slider", "drop_height_mm", "mm", mm, ge(0), "start this high above the bed surface",
+      F("slider", "drop_height_mm", "mm", mm, ge(0, 1e6), "start this high above the bed surface",
         [](Scene& s) -> double& { return s.slider.drop_height_m; }),
-      F("slider", "fixed_depth_mm", "mm", mm, ge(0),
+      F("slider", "fixed_depth_mm", "mm", mm, ge(0, 1e6),
         "mode fixed: the bottom disks' lowest points this far below the mean surface under them (lowered there at 10 mm/s "
         "during the rest phase)",
         [](Scene& s) -> double& { return s.slider.fixed_depth_m; }),
-      F("slider", "start_x_mm", "mm", mm, ge(0),
+      F("slider", "start_x_mm", "mm", mm, ge(0, 1e6),
         "plate middle at the start (0 = automatic: the slider's rear end 10 grain diameters from the bed's start)",
         [](Scene& s) -> double& { return s.slider.start_x_m; }),
       B("slider", "lid", "an addition: a lid keeps grains from climbing into the boat",
@@ -379,12 +394,12 @@ const std::vector<KeyDef>& registry() {
         kModes, [](const Scene& s) { return static_cast<int>(s.slider.mode); },
         [](Scene& s, int v) { s.slider.mode = static_cast<SliderMode>(v); }),
 
-      F("drive", "speed_mm_s", "mm/s", mm, ge(0), "speed v of the virtual drive point",
+      F("drive", "speed_mm_s", "mm/s", mm, ge(0, 1e6), "speed v of the virtual drive point",
         [](Scene& s) -> double& { return s.drive.speed_m_s; }),
-      F("drive", "spring_N_per_m", "N/m", 1, gt(0), "drive spring stiffness k",
+      F("drive", "spring_N_per_m", "N/m", 1, gt(0, 1e12), "drive spring stiffness k",
         [](Scene& s) -> double& { return s.drive.spring_N_per_m; }),
 
-      F("run", "distance_mm", "mm", mm, ge(0), "track length travelled by the virtual point",
+      F("run", "distance_mm", "mm", mm, ge(0, 1e6), "track length travelled by the virtual point",
         [](Scene& s) -> double& { return s.run.distance_m; }),
       F("run", "dt_over_tc", "", 1, open_closed(0, 0.2),
         "time step / the smallest pair's contact time t_c; refused above 0.2 (t_c/5, the "
@@ -393,45 +408,45 @@ const std::vector<KeyDef>& registry() {
       F("run", "heap_speed_fraction", "", 1, open_interval(0, 10),
         "heap S_h: grains faster than this fraction of v",
         [](Scene& s) -> double& { return s.run.heap_speed_fraction; }),
-      F("run", "signal_every_mm", "mm", mm, gt(0), "one signals.csv row per this much travel",
+      F("run", "signal_every_mm", "mm", mm, gt(0, 1e6), "one signals.csv row per this much travel",
         [](Scene& s) -> double& { return s.run.signal_every_m; }),
-      F("run", "rest_time_s", "s", 1, ge(0),
+      F("run", "rest_time_s", "s", 1, ge(0, 1e5),
         "the slider rests at least this long, then until it is at rest (< 0.1 mm/s, at most 10x as long), before the drive starts; y0 is taken then",
         [](Scene& s) -> double& { return s.run.rest_time_s; }),
-      F("run", "max_overlap_fraction", "", 1, gt(0),
+      F("run", "max_overlap_fraction", "", 1, gt(0, 1),
         "blow-up guard: a run stops with an error when an overlap exceeds this fraction of d",
         [](Scene& s) -> double& { return s.run.max_overlap_fraction; }),
-      I("run", "threads", "", ge(1), "threads for the force loop and integration",
+      I("run", "threads", "", ge(1, 1024), "threads for the force loop and integration",
         [](Scene& s) -> int& { return s.run.threads; }),
       B("run", "energy_balance",
         "keep the energy account of the run (drive work, gravity work, kinetic, elastic, dissipated) "
         "and write it to summary.json; costs one more pass over the contacts per step",
         [](Scene& s) -> bool& { return s.run.energy_balance; }),
 
-      F("window", "ahead_mm", "mm", mm, ge(0),
+      F("window", "ahead_mm", "mm", mm, ge(0, 1e6),
         "integrate grains this far ahead of the slider front (>= 2 d)",
         [](Scene& s) -> double& { return s.window.ahead_m; }),
-      F("window", "behind_mm", "mm", mm, ge(0),
+      F("window", "behind_mm", "mm", mm, ge(0, 1e6),
         "... and this far behind its rear (>= 2 d; ahead + behind >= slider length)",
         [](Scene& s) -> double& { return s.window.behind_m; }),
       B("window", "enabled", "false: integrate the whole bed (reference runs)",
         [](Scene& s) -> bool& { return s.window.enabled; }),
 
-      F("output", "frames_every_mm", "mm", mm, ge(0), "one PNG frame per this much travel (0 = none)",
+      F("output", "frames_every_mm", "mm", mm, ge(0, 1e6), "one PNG frame per this much travel (0 = none)",
         [](Scene& s) -> double& { return s.output.frames_every_m; }),
       SA("output", "layers", "layers drawn in frames and video", kLayers,
          [](Scene& s) -> std::vector<std::string>& { return s.output.layers; }),
-      I("output", "width_px", "px", ge(1), "image width (even when video = true)",
+      I("output", "width_px", "px", ge(1, 16384), "image width (even when video = true)",
         [](Scene& s) -> int& { return s.output.width_px; }),
-      I("output", "height_px", "px", ge(1), "image height (even when video = true)",
+      I("output", "height_px", "px", ge(1, 16384), "image height (even when video = true)",
         [](Scene& s) -> int& { return s.output.height_px; }),
-      F("output", "view_width_mm", "mm", mm, gt(0), "camera window width (follows the slider)",
+      F("output", "view_width_mm", "mm", mm, gt(0, 1e6), "camera window width (follows the slider)",
         [](Scene& s) -> double& { return s.output.view_width_m; }),
       B("output", "video", "also encode the frames into an MP4 (H.264, yuv420p)",
         [](Scene& s) -> bool& { return s.output.video; }),
-      F("output", "fps", "1/s", 1, gt(0), "video frame rate",
+      F("output", "fps", "1/s", 1, gt(0, 1000), "video frame rate",
         [](Scene& s) -> double& { return s.output.fps; }),
-      F("output", "recording_every_mm", "mm", mm, ge(0),
+      F("output", "recording_every_mm", "mm", mm, ge(0, 1e6),
         "one state recording per this much travel (0 = none)",
         [](Scene& s) -> double& { return s.output.recording_every_m; }),
       E("output", "gl", "OpenGL backend of the frames: osmesa (Mesa's off-screen API) or egl (surfaceless EGL); "
@@ -576,7 +591,7 @@ struct Loader {
         if (!std::isfinite(v)) fail(k, shown, "must be a finite number" + unit_suffix(k));
         if (k.extra)  // a specific message first (it may explain the range's bound)
           if (std::string msg = k.extra(v); !msg.empty()) fail(k, shown, msg);
-        if (!k.range.contains(v)) fail(k, shown, "must be " + k.range.phrase() + unit_suffix(k));
+        if (!k.range.contains(v)) fail(k, shown, "must be " + k.range.phrase(v) + unit_suffix(k));
         k.f(scene) = v * k.scale;
         break;
       }
@@ -586,7 +601,7 @@ struct Loader {
         if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
           fail(k, shown, "out of the integer range");
         if (!k.range.contains(static_cast<double>(v)))
-          fail(k, shown, "must be " + k.range.phrase() + unit_suffix(k));
+          fail(k, shown, "must be " + k.range.phrase(static_cast<double>(v)) + unit_suffix(k));
         k.i(scene) = static_cast<int>(v);
         break;
       }
@@ -737,6 +752,65 @@ struct Loader {
 
   const KeyDef& key(std::string_view sec, std::string_view name) const { return *find_key(sec, name); }
 
+  // Work that needs more memory than the machine has is refused here, before anything is
+  // allocated, naming the key that asks for it: the bed (its grains, built and settled in
+  // memory, indexed by 32 bits), the signals of the run (kept until its end) and the frames.
+  void check_memory() {
+    const Scene& s = scene;
+    const Scene def;
+    const double mem = static_cast<double>(machine_memory_bytes());
+    auto bytes_text = [](double b) {
+      const char* units[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
+      int u = 0;
+      for (; b >= 1000 && u < 6; ++u) b /= 1000;
+      return fmt_num(b, 3) + " " + units[u];
+    };
+    const double d = s.grains.diameter_m, p = s.grains.polydispersity;
+    // the grain count of deposit_bed (physics/bed.cpp): loose grains at a packing of 0.82, and
+    // the floor's monolayer
+    const double mean_area = 0.25 * std::numbers::pi * d * d * (1.0 + p * p / 3.0);
+    const double loose = 0.82 * s.bed.length_m * s.bed.thickness_m / mean_area;
+    const double floor = s.bed.length_m / (s.bed.floor_diameter_ratio * d);
+    const double grains = loose + floor;
+    const double bed_bytes = grains * kBytesPerGrain;
+    const bool too_many = grains > kMaxGrains;
+    if (too_many || (mem > 0 && bed_bytes > mem)) {
+      // the key that asks most, relative to its default
+      const double r_len = s.bed.length_m / def.bed.length_m, r_h = s.bed.thickness_m / def.bed.thickness_m;
+      const double r_d = std::pow(def.grains.diameter_m / d, 2);
+      const double r_f = (def.bed.floor_diameter_ratio / s.bed.floor_diameter_ratio) * (def.grains.diameter_m / d);
+      const KeyDef* k = &key("bed", "length_mm");
+      double worst = r_len;
+      if (r_h > worst) k = &key("bed", "thickness_mm"), worst = r_h;
+      if (r_d > worst) k = &key("grains", "diameter_mm"), worst = r_d;
+      if (floor > loose && r_f > worst) k = &key("bed", "floor_diameter_ratio");
+      fail_now(*k, "the bed would hold " + fmt_num(grains, 3) + " grains (bed.length_mm x bed.thickness_mm / "
+                   "grains.diameter_mm^2), about " + bytes_text(bed_bytes) + " of memory, " +
+                   (too_many ? "more than the 4.29e+09 grains a bed can index"
+                             : "more than this machine's memory"));
+    }
+    if (s.slider.enabled) {
+      const double rows = s.run.distance_m / s.run.signal_every_m;
+      if (mem > 0 && rows * kBytesPerSignalRow > mem)
+        fail_now(key("run", "signal_every_mm"),
+                 "the run would keep " + fmt_num(rows, 3) + " signal rows ([run] distance_mm / signal_every_mm), about " +
+                     bytes_text(rows * kBytesPerSignalRow) + " of memory, more than this machine's memory");
+      if (s.output.frames_every_m > 0 && s.run.distance_m / s.output.frames_every_m > kMaxFrames)
+        fail_now(key("output", "frames_every_mm"),
+                 "the run would write " + fmt_num(s.run.distance_m / s.output.frames_every_m, 3) +
+                     " frames ([run] distance_mm / frames_every_mm), more than " + fmt_num(kMaxFrames));
+      if (s.output.recording_every_m > 0 && s.run.distance_m / s.output.recording_every_m > kMaxFrames)
+        fail_now(key("output", "recording_every_mm"),
+                 "the run would record " + fmt_num(s.run.distance_m / s.output.recording_every_m, 3) +
+                     " frames ([run] distance_mm / recording_every_mm), more than " + fmt_num(kMaxFrames));
+    }
+    const double image = static_cast<double>(s.output.width_px) * s.output.height_px * kBytesPerPixel;
+    if (mem > 0 && image > mem)
+      fail_now(key("output", "width_px"), "a frame of " + std::to_string(s.output.width_px) + " x " +
+                                              std::to_string(s.output.height_px) + " px needs about " +
+                                              bytes_text(image) + " of memory, more than this machine's memory");
+  }
+
   void cross_check() {
     Scene& s = scene;
     const double d = s.grains.diameter_m;
@@ -746,6 +820,7 @@ struct Loader {
     if (s.bed.length_m < 10 * d)
       fail_now(key("bed", "length_mm"),
                "must be at least 10 grain diameters (" + in_mm(10 * d) + " with " + d_text + ")");
+    check_memory();
     if (s.bed.settle_max_time_s < s.bed.settle_min_time_s)
       fail_now(key("bed", "settle_max_time_s"),
                "must be >= [bed] settle_min_time_s = " + fmt_num(s.bed.settle_min_time_s, 10));

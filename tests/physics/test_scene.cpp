@@ -464,6 +464,64 @@ TEST(SceneDocs, EveryRegistryKeyIsDocumented) {
   EXPECT_TRUE(ex.slider.enabled);
 }
 
+// Every numeric key has a physical upper bound as well as a lower one: no value can ask for a
+// bed, a step count or a picture that no machine holds, or overflow a conversion to an integer.
+// A key added without both bounds fails here.
+TEST(SceneKeys, EveryNumericKeyIsBoundedOnBothSides) {
+  for (const auto& d : ss::scene_key_docs()) {
+    const bool numeric = d.valid.find("any finite") != std::string::npos || d.valid.find('>') != std::string::npos ||
+                         d.valid.find('<') != std::string::npos || d.valid.find('[') == 0 || d.valid.find('(') == 0 ||
+                         d.valid.rfind("integer", 0) == 0;
+    if (!numeric) continue;
+    EXPECT_TRUE((d.valid.find('[') != std::string::npos || d.valid.find('(') != std::string::npos) &&
+                d.valid.find(',') != std::string::npos)
+        << d.key << ": valid " << d.valid << " is not an interval with two finite ends";
+    EXPECT_EQ(d.valid.find("inf"), std::string::npos) << d.key << ": " << d.valid;
+  }
+  // the bounds are enforced, with the key, the value and the interval in the message
+  const std::pair<const char*, const char*> beyond[] = {
+      {"bed.length_mm=1e9", "[bed] length_mm = 1000000000: must be in (0, 1000000] (mm)"},
+      {"bed.thickness_mm=1e300", "[bed] thickness_mm = 1e+300: must be in (0, 10000] (mm)"},
+      {"run.threads=1000000", "[run] threads = 1000000: must be in [1, 1024]"},
+      {"output.width_px=200000", "[output] width_px = 200000: must be in [1, 16384] (px)"},
+      {"run.max_overlap_fraction=2", "[run] max_overlap_fraction = 2: must be in (0, 1]"},
+      {"drive.speed_mm_s=1e7", "[drive] speed_mm_s = 10000000: must be in [0, 1000000] (mm/s)"},
+      {"slider.push_dx_mm=-1e7", "[slider] push_dx_mm = -10000000: must be in [-1000000, 1000000] (mm)"},
+  };
+  for (const auto& [set, msg] : beyond) {
+    try {
+      (void)parse_scene("[slider]\n", kOrigin, {set});
+      ADD_FAILURE() << set << " was accepted";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find(msg), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Work that needs more memory than any machine has is refused at load time, naming the key that
+// asks for it (the one furthest from its default).
+TEST(SceneKeys, ABedOrSignalsBeyondMemoryAreRefusedNamingTheKey) {
+  const std::pair<std::vector<std::string>, const char*> cases[] = {
+      {{"grains.diameter_mm=1e-5"}, "[grains] diameter_mm = 1e-05: the bed would hold"},
+      {{"bed.floor_diameter_ratio=1e-12"}, "[bed] floor_diameter_ratio = 1e-12: the bed would hold"},
+      {{"bed.length_mm=1e6", "bed.thickness_mm=1e4"}, "[bed] length_mm = 1000000: the bed would hold"},
+      {{"bed.length_mm=1e3", "bed.thickness_mm=1e4", "grains.diameter_mm=0.001"}, "[grains] diameter_mm = 0.001"},
+      {{"run.signal_every_mm=1e-12"}, "[run] signal_every_mm = 1e-12: the run would keep 1e+14 signal rows"},
+      {{"output.frames_every_mm=1e-6"}, "[output] frames_every_mm = 1e-06: the run would write 1e+08 frames"},
+      {{"output.recording_every_mm=1e-6"}, "[output] recording_every_mm = 1e-06: the run would record 1e+08 frames"},
+  };
+  for (const auto& [sets, msg] : cases) {
+    try {
+      (void)parse_scene("[slider]\n", kOrigin, sets);
+      ADD_FAILURE() << sets[0] << " was accepted";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find(msg), std::string::npos) << e.what();
+    }
+  }
+  // the defaults and the shipped scale (a 3 m bed) pass
+  EXPECT_NO_THROW((void)parse_scene("[slider]\n", kOrigin, {"bed.length_mm=3000"}));
+}
+
 TEST(SceneDocs, KeysAreUniqueAndDefaultsParse) {
   const auto docs = ss::scene_key_docs();
   for (size_t i = 0; i < docs.size(); ++i)
