@@ -16,6 +16,50 @@ namespace {
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+
+// A duration as a number of time steps, checked before it becomes an integer: more than
+// kMaxSteps (years of computing; past 2^64 the conversion is undefined) is a scene mistake,
+// named by its key and value (file units).
+constexpr double kMaxSteps = 1e12;
+uint64_t step_count(const Scene& s, double t_s, double dt, const char* key, double value, const std::string& what) {
+  const double n = std::ceil(t_s / dt);
+  if (!(n <= kMaxSteps)) {
+    std::ostringstream v, os;
+    v.precision(10);
+    v << value;
+    os.precision(3);
+    os << what << " would take " << n << " time steps of " << dt << " s, more than " << kMaxSteps
+       << " (years of computing)";
+    throw SceneError(s.path, key, v.str(), os.str());
+  }
+  return static_cast<uint64_t>(n);
+}
+// Physical sanity before any verdict: a slider whose lowest disk is below the centres of the
+// floor's fixed grains has gone through the bed (the contacts could not hold its weight), and
+// nothing it measures is the paper's. Heights from the floor grains' tops, as in the outputs.
+void check_above_floor(const Scene& s, const Slider& sl, double travel_m, const World& w) {
+  const double floor_top = s.bed.floor_diameter_ratio * s.grains.diameter_m, limit = 0.5 * floor_top;
+  double lowest = 1e300;
+  for (const auto& dk : sl.disks()) {
+    double x, y;
+    sl.body_to_world(dk.bx, dk.by, x, y);
+    lowest = std::min(lowest, y - dk.r);
+  }
+  if (lowest >= limit) return;
+  std::ostringstream os;
+  os.precision(4);
+  os << "the slider went through the bed at x = " << travel_m * 1e3 << " mm (step " << w.grains.step
+     << "): its lowest point is " << (floor_top - lowest) * 1e3
+     << " mm below the top of the floor grains; the contacts cannot hold its weight: lower slider.mass_g, raise "
+        "contact.kn_N_per_m, or lower run.max_overlap_fraction";
+  throw SimulationError(os.str());
+}
+double drive_time_s(const Scene& s) { return s.drive.speed_m_s > 0 ? s.run.distance_m / s.drive.speed_m_s : 0.0; }
+double rest_time_s(const Scene& s) {
+  double t = s.run.rest_time_s;
+  if (s.slider.mode == SliderMode::Fixed) t += s.slider.fixed_depth_m / Slider::kFixedLoweringSpeed;
+  return t;
+}
 }  // namespace
 
 std::vector<double> ray_cast_surface(const World& w, double x0_m, double x1_m, double bin_m) {
@@ -70,6 +114,9 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
     v << s.bed.length_m * 1e3;
     throw SceneError(s.path, "bed.length_mm", v.str(), os.str());
   }
+  // the run's step counts, checked before the bed is settled
+  step_count(s, rest_time_s(s), world_->dt(), "run.rest_time_s", s.run.rest_time_s, "the slider's rest");
+  step_count(s, drive_time_s(s), world_->dt(), "drive.speed_mm_s", s.drive.speed_m_s * 1e3, "the drive");
   bed_ = prepare_bed(*world_, bed_opt, progress);
   h0_surface_ = bed_.surface_y_m;
   slider_->place_on_bed(*world_, x_start_);
@@ -89,9 +136,7 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
   // At least rest_time_s, then until the slider is at rest (every point slower than 0.1 mm/s),
   // at most ten times as long: y0 is the altitude of a slider resting on the bed.
   // (mode fixed: plus the time to lower the slider to its depth)
-  double rest_time = s.run.rest_time_s;
-  if (s.slider.mode == SliderMode::Fixed) rest_time += s.slider.fixed_depth_m / Slider::kFixedLoweringSpeed;
-  const uint64_t rest_steps = static_cast<uint64_t>(std::ceil(rest_time / world_->dt()));
+  const uint64_t rest_steps = step_count(s, rest_time_s(s), world_->dt(), "run.rest_time_s", s.run.rest_time_s, "the slider's rest");
   advance(rest_steps);
   const double v_rest = 1e-4, half_l = 0.5 * s.slider.length_m;
   for (uint64_t extra = 0; extra < 9 * rest_steps; extra += 1000) {
@@ -191,8 +236,15 @@ SignalRow Experiment::sample() const {
 
 void Experiment::begin_drive_loop() {
   const Scene& s = scene_;
-  const double t_end = s.drive.speed_m_s > 0 ? s.run.distance_m / s.drive.speed_m_s : 0.0;
-  loop_.steps = static_cast<uint64_t>(std::ceil(t_end / world_->dt()));
+  loop_.steps = step_count(s, drive_time_s(s), world_->dt(), "drive.speed_mm_s", s.drive.speed_m_s * 1e3, "the drive");
+  // a run of no step measures nothing: an error, never a verdict
+  if (loop_.steps == 0) {
+    std::ostringstream v;
+    v.precision(10);
+    v << (s.drive.speed_m_s > 0 ? s.run.distance_m : s.drive.speed_m_s) * 1e3;
+    throw SceneError(s.path, s.drive.speed_m_s > 0 ? "run.distance_mm" : "drive.speed_mm_s", v.str(),
+                     "the drive would make no time step (run.distance_mm / drive.speed_mm_s = 0): a run must move");
+  }
   loop_.k = 0;
   loop_.step0 = world_->grains.step;
   loop_.signals.clear();
@@ -236,6 +288,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
          << " deg; the push point (slider.push_dx_mm, slider.push_dy_mm) or the load tips it over";
       throw SimulationError(os.str());
     }
+    check_above_floor(s, *slider_, travel_m(), w);
     const double drive_x = slider_->drive_v * slider_->drive_t;
     if (drive_x >= loop_.next_signal) {
       loop_.signals.push_back(sample());

@@ -97,6 +97,21 @@ TEST(SliderRun, AtRestWithoutDriveStaysAtRest) {
   EXPECT_LT(std::fabs(sl.pull_force_N), 0.05 * sl.mass() * 9.81);
 }
 
+// Physical sanity before any verdict: a slider below the floor's grains has gone through the bed
+// (here it is put there by hand), and the run stops with an error instead of measuring a wake.
+TEST(SliderRun, ASliderBelowTheFloorIsAnErrorNotAVerdict) {
+  ss::Experiment ex(scene({"run.distance_mm=2"}));
+  ex.prepare(cached_bed_options(), nullptr);
+  ex.slider().y = -0.05;  // 50 mm under the floor
+  try {
+    (void)ex.run(nullptr);
+    ADD_FAILURE() << "the run went on";
+  } catch (const ss::SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("the slider went through the bed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("below the top of the floor grains"), std::string::npos) << e.what();
+  }
+}
+
 // contact.dashpot_velocity = predicted on the slider's pairs (Slider::forces): a law that records
 // what the pairs with a slider disk are given. Each gets the slider's angular kick (dt/2) alpha(n)
 // as dwj (push point and centre of mass at the plate middle: alpha = torque of the grains / I),
