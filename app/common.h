@@ -13,9 +13,10 @@
 namespace ss::app {
 
 // Exit codes: 0 ok, 1 usage (CLI11), 2 bad input (scene, files), 3 simulation stopped (blow-up,
-// not settled), 4 output could not be written, 130 interrupted (Ctrl-C or SIGTERM; what can be
-// continued was written).
-enum Exit { kOk = 0, kUsage = 1, kBadInput = 2, kSimulation = 3, kOutput = 4, kInterrupted = 130 };
+// not settled, the slider through the bed), 4 output could not be written, 5 internal error (out
+// of memory, or an exception no command expected: main reports it), 130 interrupted (Ctrl-C or
+// SIGTERM; what can be continued was written).
+enum Exit { kOk = 0, kUsage = 1, kBadInput = 2, kSimulation = 3, kOutput = 4, kInternal = 5, kInterrupted = 130 };
 
 // From the first call on, SIGINT and SIGTERM raise the returned flag instead of ending the
 // process: the work stops at its next step boundary and writes what can be continued.
@@ -45,6 +46,11 @@ class Progress {
 void write_text_atomic(const std::string& path, const std::string& text);
 // Creates the output folder (and parents); a clear error if it is a file.
 void make_out_dir(const std::string& dir);
+
+// A scene's or sweep's name as one folder name under out/: every byte but letters, digits and
+// "-_.+ " becomes '_', and a name of dots only ("", ".", "..") gets a leading '_', so that a name
+// such as "../escaped" or "a/b" never reaches outside out/ ("a/b" -> "a_b").
+std::string path_safe_name(const std::string& name);
 
 [[noreturn]] void fail(Exit code, const std::string& message);
 

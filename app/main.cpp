@@ -1,10 +1,12 @@
 // sandslider: the command-line front end. Subcommands live in app/cmd_*.cpp.
 #include <iostream>
+#include <new>
 
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/usage.h"
 #include "physics/isa.h"
+#include "physics/scene.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sandslider " SANDSLIDER_VERSION
@@ -45,6 +47,21 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::cerr << "sandslider: error: " << e.what() << " (--help lists the options)" << std::endl;
     return ss::app::kUsage;
+  } catch (const ss::SceneError& e) {
+    // a scene mistake found where no command expected one: still bad input
+    std::cerr << "sandslider: error: " << e.what() << std::endl;
+    return ss::app::kBadInput;
+  } catch (const std::bad_alloc&) {
+    // no exception leaves main without a message and a documented exit code
+    std::cerr << "sandslider: error: out of memory: the work needs more memory than this machine can give"
+              << std::endl;
+    return ss::app::kInternal;
+  } catch (const std::exception& e) {
+    std::cerr << "sandslider: error: internal error (please report it): " << e.what() << std::endl;
+    return ss::app::kInternal;
+  } catch (...) {
+    std::cerr << "sandslider: error: internal error (please report it): an unknown exception" << std::endl;
+    return ss::app::kInternal;
   }
   return 0;
 }
