@@ -3,8 +3,10 @@
 #include "physics/isa.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
+#include <iostream>
 #include <sstream>
 #include <utility>
 
@@ -153,11 +155,28 @@ void slice_runs(const std::vector<uint32_t>& runs, int parts, std::vector<std::v
 
 // f(t) for t = 0 .. threads-1, each on its own thread (OpenMP), or one after the other when the
 // build has no OpenMP (the results are the same either way).
+std::atomic<bool> g_team_warned{false};  // the warning below: once per process
+
+// OpenMP may grant a smaller team than asked (OMP_THREAD_LIMIT, OMP_DYNAMIC=true, a nested
+// region): each thread of the team then takes every n-th part, so that every part is done
+// exactly once and the results are those of `threads` parts, bit for bit; a warning says so once.
 template <class F>
 void on_threads(int threads, F&& f) {
 #ifdef _OPENMP
+  int granted = threads;
 #pragma omp parallel num_threads(threads)
-  f(omp_get_thread_num());
+  {
+    const int n = omp_get_num_threads();
+#pragma omp master
+    granted = n;
+    for (int t = omp_get_thread_num(); t < threads; t += n) f(t);
+  }
+  if (granted < threads) {
+    if (!g_team_warned.exchange(true))
+      std::cerr << "sandslider: warning: OpenMP grants " << granted << " of the run.threads = " << threads
+                << " threads asked (OMP_THREAD_LIMIT or OMP_DYNAMIC?); the " << threads
+                << " parts of each loop are shared among them, with the same results" << std::endl;
+  }
 #else
   for (int t = 0; t < threads; ++t) f(t);
 #endif

@@ -3,6 +3,12 @@
 // closing, side walls, and an active window that leaves some grains frozen.
 #include "dem_fixtures.h"
 
+#include <algorithm>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace {
 
 using namespace ss_test;
@@ -69,6 +75,47 @@ TEST(Threads, AnyThreadCountGivesTheSameBitsWithThePredictedDashpot) { expect_sa
 // With rolling resistance, whose torque the threaded path adds per entry with the rest of the
 // pair's torque: the serial scatter must sum it the same way.
 TEST(Threads, AnyThreadCountGivesTheSameBitsWithRollingResistance) { expect_same_for_any_thread_count(true, false, 0.2); }
+
+// OpenMP may grant fewer threads than run.threads asks (OMP_THREAD_LIMIT=1, OMP_DYNAMIC=true, or a
+// nested region, as here: the world steps inside an active parallel region with one active level
+// allowed, so each of its regions gets a team of one). Every part of each loop must still be done,
+// with the very bits of a full team, and a warning says so once.
+TEST(Threads, ASmallerTeamThanAskedDoesAllTheWorkWithTheSameBits) {
+#ifdef _OPENMP
+  std::vector<std::unique_ptr<ss::World>> w;
+  for (int threads : {1, 3}) {
+    w.push_back(std::make_unique<ss::World>(threads_scene(7, threads)));
+    ss::deposit_bed(*w.back());
+    w.back()->init();
+  }
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+  testing::internal::CaptureStderr();
+  for (int c = 0; c < 8; ++c) {
+    w[0]->run(2000);
+    int team = 0;
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      {
+        w[1]->run(2000);  // its regions are nested: a team of one each
+#pragma omp parallel num_threads(3)
+        team = omp_get_num_threads();
+      }
+    }
+    ASSERT_EQ(team, 1) << "the nested region was expected to get a team of one";
+    ASSERT_TRUE(same_state(w[0]->grains, w[1]->grains)) << "after " << w[0]->grains.step << " steps";
+    ASSERT_TRUE(same_lists(*w[0], *w[1])) << "after " << w[0]->grains.step << " steps";
+  }
+  const std::string err = testing::internal::GetCapturedStderr();
+  omp_set_max_active_levels(levels);
+  EXPECT_NE(err.find("OpenMP grants 1 of the run.threads = 3 threads asked"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one warning, once:\n" << err;
+  EXPECT_GT(w[0]->last_stats.contacts, 20u) << "the run should have grains in contact";
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
+}
 
 TEST(Threads, SceneKeyAndClamp) {
   ss::World w(threads_scene(1, 2));
