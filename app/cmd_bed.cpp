@@ -27,7 +27,7 @@ void run_bed(const BedArgs& a) {
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
   }
-  const std::string out = a.out.empty() ? "out/" + scene.name : a.out;
+  const std::string out = a.out.empty() ? "out/" + path_safe_name(scene.name) : a.out;
   try {
     make_out_dir(out);
   } catch (const std::exception& e) {

@@ -23,7 +23,7 @@ namespace {
 struct RunArgs {
   std::string scene, out, cache, resume, gl;
   std::vector<std::string> set;
-  bool quiet = false;
+  bool quiet = false, overwrite = false;
 };
 
 std::atomic<bool> g_stop{false};
@@ -68,17 +68,27 @@ void run_run(RunArgs a) {
   } catch (const SceneError& e) {
     fail(kBadInput, e.what());
   }
+  // a run that cannot move makes no step: refused before the bed is settled (Experiment::run
+  // refuses it too)
+  if (!(scene.drive.speed_m_s > 0) || !(scene.run.distance_m > 0)) {
+    const bool still = !(scene.drive.speed_m_s > 0);
+    fail(kBadInput, SceneError(scene.path, still ? "drive.speed_mm_s" : "run.distance_mm", "0",
+                               "the drive would make no time step (run.distance_mm / drive.speed_mm_s = 0): a run must move")
+                        .what());
+  }
   if (!a.gl.empty()) scene.output.gl = a.gl;  // not a --set: a resumed run may switch backends
   const std::string scene_text = file_text(a.scene);
   if (!a.resume.empty() && resume_header.value("scene_text", std::string()) != scene_text)
     fail(kBadInput, a.scene + ": the scene file changed since the checkpoint " + checkpoint +
                         " was written; a resumed run must use the same scene");
-  const std::string out = a.out.empty() ? "out/" + scene.name : a.out;
+  const std::string out = a.out.empty() ? "out/" + path_safe_name(scene.name) : a.out;
   try {
     make_out_dir(out);
   } catch (const std::exception& e) {
     fail(kOutput, e.what());
   }
+  // an output folder belongs to one run: an interrupted run's checkpoint is not overwritten unasked
+  if (a.resume.empty()) claim_check(out, a.overwrite);
   std::unique_ptr<Experiment> ex;
   Progress bed_progress("bed", a.quiet);
   // Ctrl-C / SIGTERM from here on: settling the bed stops and keeps a partial state, the slider's
@@ -126,6 +136,16 @@ void run_run(RunArgs a) {
   } catch (const SimulationError& e) {
     fail(kSimulation, e.what());
   }
+  // a new run: what an earlier run left in the folder goes (the bed is ready, the run starts)
+  if (a.resume.empty()) {
+    try {
+      if (const int n = claim_clear(out); n > 0)
+        std::cerr << "sandslider run: removed the " << n << " output file(s) of an earlier run in " << out
+                  << " (a folder holds one run's outputs)" << std::endl;
+    } catch (const std::exception& e) {
+      fail(kOutput, e.what());
+    }
+  }
   std::unique_ptr<FrameWriter> frames;
   try {
     frames = std::make_unique<FrameWriter>(scene, out, scene_text, a.set, !a.resume.empty());
@@ -144,31 +164,31 @@ void run_run(RunArgs a) {
   try {
     res = ex->run(progress.fn());
     if (ex->interrupted()) {
-      // stopped at a step boundary: keep a checkpoint and the signals so far
-      try {
-        frames->flush();  // the frames so far on disk (they are written on a thread)
-      } catch (const std::exception& e) {
-        fail(kOutput, std::string("interrupted, and a frame could not be written: ") + e.what());
-      }
+      // stopped at a step boundary: keep a checkpoint and the signals so far, then the frames
       try {
         ex->save_checkpoint(out + "/checkpoint.state",
                             {{"scene_file", std::filesystem::absolute(a.scene).string()}, {"overrides", a.set}, {"scene_text", scene_text}});
         write_signals_csv(out + "/signals.csv", res.signals);
       } catch (const std::exception& e) {
+        frames->flush();
         fail(kOutput, std::string("interrupted, and the checkpoint could not be written: ") + e.what());
       }
+      frames->flush();  // the frames so far on disk (they are written on a thread)
+      if (!frames->failure().empty())
+        fail(kOutput, "interrupted at x = " + std::to_string(ex->travel_m() * 1e3) + " mm; checkpoint in " + out +
+                          "/checkpoint.state and signals so far in " + out + "/signals.csv are written (continue with: "
+                          "sandslider run --resume " + out + "), but the pictures stopped: " + frames->failure());
       std::cerr << "sandslider run: interrupted at x = " << ex->travel_m() * 1e3 << " mm; checkpoint in " << out
                 << "/checkpoint.state, signals so far in " << out << "/signals.csv; continue with: sandslider run --resume "
                 << out << std::endl;
       std::exit(130);
     }
+  } catch (const SceneError& e) {
+    fail(kBadInput, e.what());
   } catch (const SimulationError& e) {
     // keep what was measured: the signals so far and the last good state
-    try {
-      frames->flush();  // the frames so far on disk
-    } catch (const std::exception& w) {
-      std::cerr << "sandslider: " << w.what() << std::endl;
-    }
+    frames->flush();  // the frames so far on disk
+    if (!frames->failure().empty()) std::cerr << "sandslider: the pictures had stopped: " << frames->failure() << std::endl;
     try {
       if (ex->world().restore_last_good())
         save_state(ex->world(), out + "/last_good.state", {{"kind", "last_good"}, {"error", e.what()}});
@@ -180,22 +200,43 @@ void run_run(RunArgs a) {
     // a frame, the recording or the video could not be written (disk full, ...): the files
     // already complete stay as they are (each is written atomically, a recording keeps its
     // complete frames); there is no summary.json
-    try {
-      frames->flush();  // a frame still being written is completed (or removed) before the exit
-    } catch (const std::exception&) {
-    }
+    frames->flush();  // a frame still being written is completed (or removed) before the exit
     fail(kOutput, std::string("output failed during the run at x = ") + std::to_string(ex->travel_m() * 1e3) +
                       " mm: " + e.what());
   }
+  // what the simulation computed goes first, and a failure of the pictures cannot take it
   try {
-    frames->finish();
     write_signals_csv(out + "/signals.csv", res.signals);
     write_topography_csv(out + "/topography.csv", res.topography, res.floor);
     write_text_atomic(out + "/summary.json", res.summary.dump(2) + "\n");
-    if (!a.resume.empty()) std::filesystem::remove(checkpoint);
   } catch (const std::exception& e) {
-    fail(kOutput, e.what());
+    // the finished run, kept as a checkpoint at its end when there is room: --resume writes its results
+    frames->flush();
+    std::string kept = "nothing of the finished run could be kept";
+    try {
+      ex->save_checkpoint(out + "/checkpoint.state",
+                          {{"scene_file", std::filesystem::absolute(a.scene).string()}, {"overrides", a.set}, {"scene_text", scene_text}});
+      kept = "the finished run is kept in " + out + "/checkpoint.state: free the space and run sandslider run --resume " +
+             out + " to write its results";
+    } catch (const std::exception&) {
+    }
+    fail(kOutput, std::string(e.what()) + "; " + kept);
   }
+  {
+    // the run is complete: its checkpoint (a resumed run's) goes
+    std::error_code ec;
+    if (!a.resume.empty()) std::filesystem::remove(checkpoint, ec);
+  }
+  const std::string results = "signals.csv, topography.csv and summary.json are written in " + out + " (the run is complete)";
+  try {
+    frames->finish();
+  } catch (const std::exception& e) {
+    fail(kOutput, "the video could not be written: " + std::string(e.what()) + "; " + results + ", with its " +
+                      std::to_string(frames->count()) + " PNG frame(s)");
+  }
+  if (!frames->failure().empty())
+    fail(kOutput, "the pictures stopped: " + frames->failure() + "; the run went on to its end: " + results +
+                      ", with the frames and recording written before");
   progress.done("done");
   const auto& j = res.summary;
   auto f = [&](const char* k, double scale = 1.0) {
@@ -235,6 +276,8 @@ void add_run_command(CLI::App& app) {
   c->add_option("--cache", args->cache, "bed cache folder (default: $SANDSLIDER_CACHE or ~/.cache/sandslider)");
   c->add_option("--gl", args->gl, "OpenGL backend of the frames: osmesa or egl (default: the scene's output.gl, osmesa)");
   c->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  c->add_flag("--overwrite", args->overwrite,
+              "start a new run in a folder holding an interrupted run's checkpoint (its outputs are removed)");
   c->callback([args] { run_run(*args); });
 }
 

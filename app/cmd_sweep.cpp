@@ -62,7 +62,7 @@ void run_sweep(const SweepArgs& a) {
   } catch (const SweepError& e) {
     fail(kBadInput, e.what());
   }
-  const std::string out = absolute(a.out.empty() ? "out/" + s.name : a.out);
+  const std::string out = absolute(a.out.empty() ? "out/" + path_safe_name(s.name) : a.out);
   try {
     make_out_dir(out);
   } catch (const std::exception& e) {

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -83,6 +84,14 @@ const std::atomic<bool>* catch_stop_signals() {
 uint64_t env_step(const char* name) {
   const char* v = std::getenv(name);
   return v && *v ? std::strtoull(v, nullptr, 10) : 0;
+}
+
+std::string path_safe_name(const std::string& name) {
+  std::string out;
+  for (unsigned char c : name)
+    out.push_back(std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '+' || c == ' ' ? static_cast<char>(c) : '_');
+  if (out.find_first_not_of('.') == std::string::npos) out.insert(out.begin(), '_');
+  return out;
 }
 
 void fail(Exit code, const std::string& message) {

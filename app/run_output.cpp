@@ -7,6 +7,8 @@
 #include <set>
 #include <cstdio>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 #include "app/common.h"
 #include "app/replay.h"
@@ -38,6 +40,49 @@ void write_topography_csv(const std::string& path, const Signal& topo, const Sig
   for (size_t k = 0; k < topo.size(); ++k)
     os << topo.x(k) * 1e3 << ',' << topo.v[k] * 1e3 << ',' << (k < floor.size() ? floor.v[k] * 1e3 : 0.0) << '\n';
   write_text_atomic(path, os.str());
+}
+
+namespace {
+// What a run writes into its folder (and the temporary files of its atomic writes).
+bool run_output_name(const std::string& n) {
+  static const char* const names[] = {"signals.csv", "topography.csv", "summary.json", "checkpoint.state",
+                                      "last_good.state", "recording.ssrec", "video.mp4"};
+  for (const char* k : names)
+    if (n == k || n.rfind(std::string(k) + ".tmp", 0) == 0) return true;
+  return n.rfind("recording.resumed.", 0) == 0 && n.size() > 6 && n.compare(n.size() - 6, 6, ".ssrec") == 0;
+}
+}  // namespace
+
+void claim_check(const std::string& dir, bool overwrite) {
+  std::error_code ec;
+  const std::string cp = dir + "/checkpoint.state";
+  if (!overwrite && std::filesystem::exists(std::filesystem::symlink_status(cp, ec)))
+    fail(kUsage, cp + ": the folder holds an interrupted run that can be continued (sandslider run --resume " + dir +
+                     "); a folder belongs to one run: give another --out, or --overwrite to start over there "
+                     "(the earlier run's outputs are removed)");
+}
+
+int claim_clear(const std::string& dir) {
+  namespace fs = std::filesystem;
+  int removed = 0;
+  std::error_code ec;
+  auto rm = [&](const fs::path& p) {
+    if (fs::is_directory(fs::symlink_status(p, ec))) return;
+    if (fs::remove(p, ec)) ++removed;
+    if (ec) throw std::runtime_error(p.string() + ": cannot remove an earlier run's output: " + ec.message());
+  };
+  std::vector<fs::path> old;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (run_output_name(e.path().filename().string())) old.push_back(e.path());
+  const fs::path frames = fs::path(dir) / "frames";
+  if (fs::is_directory(fs::symlink_status(frames, ec)))
+    for (const auto& e : fs::directory_iterator(frames, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("frame_", 0) == 0 && (e.path().extension() == ".png" || n.find(".png.tmp") != std::string::npos))
+        old.push_back(e.path());
+    }
+  for (const auto& p : old) rm(p);
+  return removed;
 }
 
 // Frames: the renderer draws each snapshot into a reused image, written as
@@ -85,8 +130,14 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   if (o.layers.count("streamlines")) impl_->flow = std::make_unique<FlowField>(frame_flow_params(s));
   if (s.output.frames_every_m > 0) make_out_dir(out_ + "/frames");
   if (s.output.recording_every_m > 0) {
-    // a resumed run records into a second file: the first one stays as it was written
-    const std::string path = out_ + (resumed ? "/recording.resumed.ssrec" : "/recording.ssrec");
+    // a resumed run records into a file of its own: what the run and earlier resumes recorded
+    // stays as it was written
+    std::string path = out_ + "/recording.ssrec";
+    if (resumed) {
+      path = out_ + "/recording.resumed.ssrec";
+      for (int k = 2; std::filesystem::exists(path); ++k) path = out_ + "/recording.resumed." + std::to_string(k) + ".ssrec";
+    }
+    recording_path_ = path;
     impl_->recording = std::make_unique<RecordingWriter>(path, s.name, scene_text,
                                                          nlohmann::json{{"overrides", overrides}});
   }
@@ -100,8 +151,15 @@ double FrameWriter::every_m() const {
   return a > 0 ? a : b;
 }
 
+void FrameWriter::failed(const std::string& what, double x_m) {
+  if (!failure_.empty()) return;
+  char at[64] = "";
+  if (x_m >= 0) std::snprintf(at, sizeof at, " (found at x = %.4g mm)", x_m * 1e3);
+  failure_ = what + at;
+}
+
 void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due_m) {
-  if (!impl_) return;
+  if (!impl_ || !failure_.empty()) return;
   const double half = 0.6 * scene_.output.view_width_m;
   const double tol = 1e-9;
   const double fe = scene_.output.frames_every_m, re = scene_.output.recording_every_m;
@@ -133,21 +191,33 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due
     // thrown here (this frame is queued all the same)
     impl_->png->submit(out_ + name, img);
     ++count_;
-  } catch (...) {
-    impl_->drain();  // the exit that reports the error must not cut a PNG short
-    throw;
+  } catch (const std::exception& e) {
+    impl_->drain();  // no PNG is left cut short
+    failed(e.what(), x_m);
   }
 }
 
 void FrameWriter::flush() {
-  if (impl_ && impl_->png) impl_->png->finish();
+  if (!impl_ || !impl_->png) return;
+  try {
+    impl_->png->finish();
+  } catch (const std::exception& e) {
+    failed(e.what(), -1e-3);
+  }
 }
 
 void FrameWriter::finish() {
   if (!impl_) return;
-  flush();  // every PNG on disk (or its error thrown) before the video reads them
-  if (impl_->recording) impl_->recording->close();
-  if (!scene_.output.video || scene_.output.frames_every_m <= 0) return;
+  flush();  // every PNG on disk (or its failure kept) before the video reads them
+  // a recording whose frames stopped is not closed as finished: a reader sees it unfinished
+  if (impl_->recording && failure_.empty()) {
+    try {
+      impl_->recording->close();
+    } catch (const std::exception& e) {
+      failed(e.what(), -1e-3);
+    }
+  }
+  if (!failure_.empty() || !scene_.output.video || scene_.output.frames_every_m <= 0) return;
   // the video of every frame on disk, in order
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(out_ + "/frames"))
