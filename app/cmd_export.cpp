@@ -30,8 +30,8 @@ struct ExportArgs {
 
 void run_export(const ExportArgs& a) {
   if (a.format != "dump" && a.format != "dump-local" && a.format != "contacts-csv")
-    fail(kBadInput, "--format " + a.format + ": one of dump (grains and slider disks), dump-local (contacts), contacts-csv");
-  if (!a.frame.empty() && !a.frames.empty()) fail(kBadInput, "export: give --frame N or --frames a:b:step, not both");
+    fail(kUsage, "--format " + a.format + ": one of dump (grains and slider disks), dump-local (contacts), contacts-csv");
+  if (!a.frame.empty() && !a.frames.empty()) fail(kUsage, "export: give --frame N or --frames a:b:step, not both");
   auto rec_ptr = open_recording(a.recording, "export");
   const RecordingReader& rec = *rec_ptr;
   FrameRange range;
@@ -47,11 +47,12 @@ void run_export(const ExportArgs& a) {
     }
     sel = select_frames(rec, range);
   } catch (const std::invalid_argument& e) {
-    fail(kBadInput, e.what());
+    // a value mistake on the command line exits 1 (kUsage); a recording without frames is bad input
+    fail(rec.frames() == 0 ? kBadInput : kUsage, e.what());
   }
   const size_t asked = sel.frames.size() + sel.missing;
   if (a.format == "contacts-csv" && asked != 1)
-    fail(kBadInput, "--format contacts-csv writes one frame: give --frame N (" +
+    fail(kUsage, "--format contacts-csv writes one frame: give --frame N (" +
                         (spec.empty() ? std::string("no --frame given") : spec + " gives " + std::to_string(asked)) + ")");
   const fs::path parent = fs::path(a.out).parent_path();
   if (!parent.empty() && !fs::is_directory(parent)) fail(kOutput, a.out + ": cannot write: no folder " + parent.string());

@@ -3,8 +3,10 @@
 // Re-renders frames of a recording (physics/recording.h) with any layers and camera, without
 // simulating again: PNG frames into a folder, one MP4, or one PNG. docs/teaching.md.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -49,7 +51,7 @@ Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std
   const fs::path dir = fs::path(rec.path()).parent_path();
   const fs::path signals = (dir.empty() ? fs::path(".") : dir) / "signals.csv";
   if (mode != "auto" && mode != "signals" && mode != "frames")
-    fail(kBadInput, "--traces " + mode + ": one of auto, signals, frames");
+    fail(kUsage, "--traces " + mode + ": one of auto, signals, frames");
   if (mode == "signals" || (mode == "auto" && fs::exists(signals))) {
     if (!fs::exists(signals))
       fail(kBadInput, "--traces signals: no " + signals.string() + " beside the recording (the run writes it there)");
@@ -126,41 +128,46 @@ void run_render(const RenderArgs& a) {
   RenderOptions opt;
   int W = scene.output.width_px, H = scene.output.height_px;
   const bool teaching = a.layout == "teaching";
-  if (a.layout != "scene" && a.layout != "teaching") fail(kBadInput, "--layout " + a.layout + ": one of scene, teaching");
+  if (a.layout != "scene" && a.layout != "teaching") fail(kUsage, "--layout " + a.layout + ": one of scene, teaching");
+  // a value mistake on the command line exits 1 (kUsage); a recording without frames is bad input
   try {
     if (!a.frames.empty()) range = parse_frame_range(a.frames);
     sel = select_frames(rec, range);
+  } catch (const std::invalid_argument& e) {
+    fail(rec.frames() == 0 ? kBadInput : kUsage, e.what());
+  }
+  try {
     opt.layers = a.layers.empty() ? std::set<std::string>(scene.output.layers.begin(), scene.output.layers.end())
                                   : parse_layers(a.layers);
     if (!a.size.empty()) parse_size(a.size, W, H);
     else if (teaching) H = 2 * ((H * 4 / 3 + 1) / 2);  // room for the traces under the scene's own frame
     opt.backend = parse_gl(a.gl);
   } catch (const std::invalid_argument& e) {
-    fail(kBadInput, e.what());
+    fail(kUsage, e.what());
   }
   const std::string ext = lower_ext(a.out);
   OutKind kind = OutKind::folder;
   if (ext == ".mp4") kind = OutKind::video;
   else if (ext == ".png") kind = OutKind::png;
   else if (!ext.empty() && !fs::is_directory(a.out))
-    fail(kBadInput, "--out " + a.out + ": render writes a folder of PNG frames, FILE.mp4 or FILE.png (not " + ext + ")");
+    fail(kUsage, "--out " + a.out + ": render writes a folder of PNG frames, FILE.mp4 or FILE.png (not " + ext + ")");
   if (kind == OutKind::png && sel.frames.size() + sel.missing != 1)
-    fail(kBadInput, "--out " + a.out + ": one PNG takes one frame, --frames " + (a.frames.empty() ? std::string("(all)") : a.frames) +
+    fail(kUsage, "--out " + a.out + ": one PNG takes one frame, --frames " + (a.frames.empty() ? std::string("(all)") : a.frames) +
                         " gives " + std::to_string(sel.frames.size() + sel.missing) + "; give a folder or FILE.mp4");
   if (kind == OutKind::video) {
     if (W % 2 || H % 2) {
       if (!a.size.empty())
-        fail(kBadInput, "--size " + a.size + ": an H.264 video (yuv420p) needs an even width and height");
+        fail(kUsage, "--size " + a.size + ": an H.264 video (yuv420p) needs an even width and height");
       W += W % 2;
       H += H % 2;
     }
   }
   const double fps = a.fps > 0 ? a.fps : scene.output.fps;
-  if (!(fps > 0) || fps > 240) fail(kBadInput, "--fps " + std::to_string(a.fps) + ": between 0 and 240 frames per second");
-  if (a.crf < 0 || a.crf > 51) fail(kBadInput, "--crf " + std::to_string(a.crf) + ": between 0 (lossless) and 51");
+  if (!(fps > 0) || fps > 240) fail(kUsage, "--fps " + std::to_string(a.fps) + ": between 0 and 240 frames per second");
+  if (a.crf < 0 || a.crf > 51) fail(kUsage, "--crf " + std::to_string(a.crf) + ": between 0 (lossless) and 51");
   const int scene_h = teaching ? teaching_scene_height(H) : H;
   if (teaching && (H - scene_h < 120 || W < 200))
-    fail(kBadInput, "--layout teaching: the frame " + std::to_string(W) + "x" + std::to_string(H) +
+    fail(kUsage, "--layout teaching: the frame " + std::to_string(W) + "x" + std::to_string(H) +
                         " leaves too little room for the traces (give --size of at least 400x300)");
   opt.width = W;
   opt.height = scene_h;
@@ -168,7 +175,7 @@ void run_render(const RenderArgs& a) {
     opt.camera = a.camera.empty() ? Camera::follow(scene.output.view_width_m) : parse_camera(a.camera, W, scene_h);
     opt.validate();
   } catch (const std::invalid_argument& e) {
-    fail(kBadInput, e.what());
+    fail(kUsage, e.what());
   }
 
   // teaching traces, over the whole recording
@@ -220,13 +227,27 @@ void run_render(const RenderArgs& a) {
         png_writer->finish();  // no half-written file left behind by exit
       } catch (const std::exception&) {
       }
+    if (video) video->abort();  // exit runs no destructor: no temporary video left behind
     fail(code, message);
   };
   Progress prog("render", a.quiet);
   std::vector<std::string> lost;
   size_t done = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  // Ctrl-C or SIGTERM: stop at the next frame; a video is written whole or not at all (its
+  // temporary file is removed), PNG frames written so far stay complete
+  const std::atomic<bool>* interrupted = catch_stop_signals();
+  // SANDSLIDER_RENDER_STOP_AT_FRAME=k raises SIGINT before the k-th frame (1-based), as Ctrl-C would (tests)
+  const uint64_t stop_at = env_step("SANDSLIDER_RENDER_STOP_AT_FRAME");
   for (size_t i = 0; i < sel.frames.size(); ++i) {
+    if (stop_at && i + 1 == stop_at) std::raise(SIGINT);
+    if (interrupted->load()) {
+      stop(kInterrupted, "render: interrupted (Ctrl-C or SIGTERM) after " + std::to_string(done) + " of " +
+                             std::to_string(sel.frames.size()) + " frames; " +
+                             (kind == OutKind::video ? "no " + a.out + " written (a video is written whole or not at all)"
+                              : done > 0              ? "the frames rendered so far are complete in " + a.out
+                                                      : std::string("nothing written")));
+    }
     const size_t k = sel.frames[i];
     FrameSnapshot f;
     try {

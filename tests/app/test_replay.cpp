@@ -154,7 +154,7 @@ TEST_F(Replay, VideoOfTenFramesHasTenH264FramesAtTheAskedSizeAndFps) {
   EXPECT_FALSE(fs::exists(d / "v.mp4.tmp.mp4"));
   // an odd size is refused for video
   const Result odd = sh("render " + rec() + " --out " + (d / "odd.mp4").string() + " --size 321x240 -q");
-  EXPECT_EQ(odd.code, 2) << odd.out;
+  EXPECT_EQ(odd.code, 1) << odd.out;  // a value mistake on the command line
   EXPECT_NE(odd.out.find("even"), std::string::npos) << odd.out;
 }
 
@@ -293,28 +293,48 @@ TEST_F(Replay, ExportedDumpsParseAndTheirForcesAreTheRecordings) {
   EXPECT_EQ(rows, f.contacts.size());
 }
 
-TEST_F(Replay, BadInputGetsOneClearErrorAndExit2) {
+// A value mistake on the command line of render or export exits 1, as every command-line mistake
+// does (README); a recording that cannot be read is bad input, exit 2. One error line each, and no
+// output made.
+TEST_F(Replay, CommandLineMistakesExit1AndBadInputExit2) {
   const fs::path d = tmpdir("bad");
   struct Case {
     std::string args, expect;
+    int code;
   };
   const std::string out = " --out " + (d / "o").string() + " -q";
+  const std::string mp4 = " --out " + (d / "o.mp4").string() + " -q";
   const Case cases[] = {
-      {"render " + (d / "nope.ssrec").string() + out, "nope.ssrec"},
-      {"render " + rec() + " --frames 5:3" + out, "--frames 5:3"},
-      {"render " + rec() + " --frames 0:20" + out, "has 10 frames"},
-      {"render " + rec() + " --layers grains,sparkles" + out, "forces, grains, heap, overlay, slider, slider_forces, speed, streamlines"},
-      {"render " + rec() + " --frames 0:3 --out " + (d / "x.png").string(), "one PNG takes one frame"},
-      {"export " + rec() + " --frame 12" + out, "has 10 frames"},
-      {"export " + rec() + " --format contacts-csv --frames 1:3" + out, "one frame"},
+      {"render " + (d / "nope.ssrec").string() + out, "nope.ssrec", 2},
+      {"export " + (d / "nope.ssrec").string() + out, "nope.ssrec", 2},
+      {"render " + rec() + " --frames 5:3" + out, "--frames 5:3", 1},
+      {"render " + rec() + " --frames x" + out, "--frames x", 1},
+      {"render " + rec() + " --frames 0:20" + out, "has 10 frames", 1},
+      {"render " + rec() + " --layers grains,sparkles" + out, "forces, grains, heap, overlay, slider, slider_forces, speed, streamlines", 1},
+      {"render " + rec() + " --frames 0:3 --out " + (d / "x.png").string(), "one PNG takes one frame", 1},
+      {"render " + rec() + " --size 12by3" + out, "--size 12by3", 1},
+      {"render " + rec() + " --size 321x240" + mp4, "even", 1},
+      {"render " + rec() + " --camera sideways" + out, "--camera sideways", 1},
+      {"render " + rec() + " --gl vulkan" + out, "vulkan", 1},
+      {"render " + rec() + " --fps 1000" + mp4, "--fps", 1},
+      {"render " + rec() + " --crf 99" + mp4, "--crf 99", 1},
+      {"render " + rec() + " --layout poster" + out, "--layout poster", 1},
+      {"render " + rec() + " --layout teaching --size 640x480 --traces dreams" + out, "--traces dreams", 1},
+      {"render " + rec() + " --out " + (d / "o.gif").string(), "--out", 1},
+      {"export " + rec() + " --frame 12" + out, "has 10 frames", 1},
+      {"export " + rec() + " --frame 1:3" + out, "one frame index", 1},
+      {"export " + rec() + " --frame 1 --frames 1:3" + out, "not both", 1},
+      {"export " + rec() + " --format xyz" + out, "--format xyz", 1},
+      {"export " + rec() + " --format contacts-csv --frames 1:3" + out, "one frame", 1},
   };
   for (const auto& c : cases) {
     const Result r = sh(c.args);
-    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
+    EXPECT_EQ(r.code, c.code) << c.args << "\n" << r.out;
     EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.args << "\n" << r.out;
     EXPECT_EQ(error_lines(r.out), 1) << c.args << "\n" << r.out;
   }
   EXPECT_FALSE(fs::exists(d / "o"));
+  EXPECT_FALSE(fs::exists(d / "o.mp4"));
 }
 
 TEST_F(Replay, DamagedRecordingRendersWhatIsReadableAndSaysWhatWasLost) {
