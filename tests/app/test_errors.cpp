@@ -288,6 +288,51 @@ std::vector<Case> cases() {
                {"bad.toml", "[run] distance_mm = inf", "finite"}});
   c.push_back({"huge-seed", "a seed beyond the integer range", {{"bad.toml", "[bed]\nseed = 99999999999\n"}}, {"run", "bad.toml"}, 2,
                {"bad.toml", "[bed] seed = 99999999999", "out of the integer range"}});
+  // -- values beyond a physical upper bound, and work beyond any machine's memory (refused
+  //    before a bed is built: no cache folder is made)
+  c.push_back({"bed-length-huge", "a bed a million metres long", {{"tiny.toml", tiny}},
+               {"bed", "tiny.toml", "--set", "bed.length_mm=1e9", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[bed] length_mm = 1000000000", "(0, 1000000] (mm)", "--set"}, nullptr, {}, no_file("cache")});
+  c.push_back({"bed-thickness-huge", "a bed 1e300 mm thick", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "bed.thickness_mm=1e300", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[bed] thickness_mm = 1e+300", "(0, 10000] (mm)"}, nullptr, {}, no_file("cache")});
+  c.push_back({"bed-beyond-memory", "a bed of more grains than the machine can hold (100 m x 1 m)", {{"tiny.toml", tiny}},
+               {"bed", "tiny.toml", "--set", "bed.length_mm=1e5", "--set", "bed.thickness_mm=1e3", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[bed] length_mm = 100000", "grains", "more than this machine's memory"}, nullptr, {},
+               no_file("cache")});
+  c.push_back({"grains-tiny", "grains so small that the bed cannot index them", {{"tiny.toml", tiny}},
+               {"bed", "tiny.toml", "--set", "grains.diameter_mm=1e-5", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[grains] diameter_mm = 1e-05", "4.29e+09 grains a bed can index"}, nullptr, {},
+               no_file("cache")});
+  c.push_back({"floor-grains-tiny", "floor grains a billionth of a grain", {{"tiny.toml", tiny}},
+               {"bed", "tiny.toml", "--set", "bed.floor_diameter_ratio=1e-12", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[bed] floor_diameter_ratio = 1e-12", "grains a bed can index"}, nullptr, {},
+               no_file("cache")});
+  c.push_back({"signals-beyond-memory", "a signal row every 1e-12 mm", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "run.signal_every_mm=1e-12", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[run] signal_every_mm = 1e-12", "signal rows", "memory"}, nullptr, {}, no_file("cache")});
+  c.push_back({"frames-too-many", "a frame every micrometre", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "output.frames_every_mm=1e-6", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[output] frames_every_mm = 1e-06", "6e+06 frames", "more than 1000000"}, nullptr, {},
+               no_file("cache")});
+  c.push_back({"threads-huge", "a million threads", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "run.threads=1000000", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[run] threads = 1000000", "[1, 1024]"}, nullptr, {}, no_file("cache")});
+  c.push_back({"width-huge", "a frame 200000 pixels wide (found before the bed is built)", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "output.width_px=200000", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[output] width_px = 200000", "[1, 16384] (px)"}, nullptr, {}, no_file("cache")});
+  c.push_back({"overlap-limit-above-1", "a blow-up guard above one grain diameter", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "run.max_overlap_fraction=2", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[run] max_overlap_fraction = 2", "(0, 1]"}, nullptr, {}, no_file("cache")});
+  c.push_back({"speed-tiny", "a drive at 1e-300 mm/s (more steps than an integer holds)", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "drive.speed_mm_s=1e-300", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[drive] speed_mm_s = 1e-300", "time steps", "more than 1e+12"}, nullptr, {}, no_file("cache")});
+  c.push_back({"speed-zero", "a drive that does not move (zero steps)", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "drive.speed_mm_s=0", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[drive] speed_mm_s = 0", "no time step"}, nullptr, {}, no_file("cache")});
+  c.push_back({"distance-zero", "a track of zero length (zero steps)", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--set", "run.distance_mm=0", "--cache", "cache", "-q"}, 2,
+               {"tiny.toml", "[run] distance_mm = 0", "no time step"}, nullptr, {}, no_file("cache")});
   // -- contradictory settings
   c.push_back({"window-smaller-than-slider", "an active window smaller than the slider",
                {{"bad.toml", "[slider]\nlength_mm = 48\n[window]\nahead_mm = 10\nbehind_mm = 10\n"}}, {"run", "bad.toml"}, 2,
@@ -326,6 +371,18 @@ std::vector<Case> cases() {
   c.push_back({"missing-scene", "a scene file that does not exist", {}, {"run", "nope.toml"}, 2, {"nope.toml", "cannot open scene file"}});
   c.push_back({"scene-is-a-folder", "a folder given as the scene", {}, {"bed", "adir"}, 2, {"adir", "folder"},
                [](const fs::path& d) { fs::create_directories(d / "adir"); }});
+  c.push_back({"scene-is-dev-zero", "a scene that is a link to /dev/zero", {}, {"run", "zero.toml"}, 2,
+               {"zero.toml", "not a regular file (a character device)"},
+               [](const fs::path& d) { fs::create_symlink("/dev/zero", d / "zero.toml"); }});
+  c.push_back({"scene-is-a-fifo", "a scene that is a FIFO (nothing is written to it)", {}, {"run", "pipe.toml"}, 2,
+               {"pipe.toml", "not a regular file (a FIFO)"},
+               [](const fs::path& d) { ASSERT_EQ(mkfifo((d / "pipe.toml").c_str(), 0644), 0); }});
+  c.push_back({"scene-huge", "a scene file of a terabyte (sparse)", {}, {"run", "huge.toml"}, 2,
+               {"huge.toml", "1099511627776 bytes", "too large for a scene file"},
+               [](const fs::path& d) {
+                 put(d / "huge.toml", "[bed]\n");
+                 fs::resize_file(d / "huge.toml", uintmax_t{1} << 40);
+               }});
   // -- command-line values
   c.push_back({"no-command", "no subcommand", {}, {}, 1, {"sandslider: error: no command given; the commands are bed,"}});
   c.push_back({"unknown-command", "an unknown subcommand", {}, {"rnu", "tiny.toml"}, 1, {"unknown command \"rnu\"", "did you mean run?"}});
@@ -340,7 +397,28 @@ std::vector<Case> cases() {
                [](const fs::path& d) { fs::create_directories(d / "cp"); fs::copy_file(shared().checkpoint, d / "cp" / "checkpoint.state"); }});
   c.push_back({"resume-without-checkpoint", "run --resume of a folder without a checkpoint", {}, {"run", "--resume", "out"}, 2,
                {"out/checkpoint.state", "No such file or directory"}, [](const fs::path& d) { fs::create_directories(d / "out"); }});
+  c.push_back({"render-bad-size", "render --size of a word", {}, {"render", "rec.ssrec", "--size", "big", "--out", "f"}, 1,
+               {"--size big"}, copy_of(shared().recording, "rec.ssrec"), {}, no_file("f")});
+  c.push_back({"render-frames-past-end", "render --frames past the recording's end", {},
+               {"render", "rec.ssrec", "--frames", "0:99", "--out", "f"}, 1, {"--frames 0:99", "rec.ssrec"},
+               copy_of(shared().recording, "rec.ssrec"), {}, no_file("f")});
+  c.push_back({"export-bad-format", "export --format that does not exist", {},
+               {"export", "rec.ssrec", "--format", "xyz", "--out", "x.dump"}, 1, {"--format xyz"},
+               copy_of(shared().recording, "rec.ssrec"), {}, no_file("x.dump")});
+  c.push_back({"export-frame-range", "export --frame given a range", {},
+               {"export", "rec.ssrec", "--frame", "1:3", "--out", "x.dump"}, 1, {"--frame 1:3", "one frame index"},
+               copy_of(shared().recording, "rec.ssrec"), {}, no_file("x.dump")});
   // -- output folders
+  c.push_back({"out-holds-a-checkpoint", "a new run into a folder holding an interrupted run's checkpoint", {{"tiny.toml", tiny}},
+               {"run", "tiny.toml", "--out", "cp", "-q"}, 1, {"cp/checkpoint.state", "--resume cp", "--overwrite"},
+               [](const fs::path& d) {
+                 fs::create_directories(d / "cp");
+                 fs::copy_file(shared().checkpoint, d / "cp" / "checkpoint.state");
+               },
+               {},
+               [](const fs::path& d, const Out&) { EXPECT_TRUE(fs::exists(d / "cp" / "checkpoint.state")); },
+               "The checkpoint stays as it was: `sandslider run --resume cp` continues that run, and `--overwrite` "
+               "starts the new one there (removing what the earlier run wrote)."});
   c.push_back({"out-is-a-file", "an output folder that is a file", {{"tiny.toml", tiny}, {"afile", "x"}},
                {"bed", "tiny.toml", "--out", "afile", "-q"}, 4, {"afile", "is an existing file"}});
   c.push_back({"out-inside-a-file", "an output folder inside a file", {{"tiny.toml", tiny}, {"afile", "x"}},
@@ -379,6 +457,24 @@ std::vector<Case> cases() {
                copy_of(shared().recording, "cp/checkpoint.state")});
   c.push_back({"checkpoint-is-a-folder", "a folder where the checkpoint should be", {}, {"run", "--resume", "cp"}, 2,
                {"cp/checkpoint.state", "Is a directory"}, [](const fs::path& d) { fs::create_directories(d / "cp" / "checkpoint.state"); }});
+  c.push_back({"checkpoint-is-dev-zero", "a checkpoint that is a link to /dev/zero", {}, {"run", "--resume", "cp"}, 2,
+               {"cp/checkpoint.state", "not a regular file (a character device)", "cannot be resumed"},
+               [](const fs::path& d) {
+                 fs::create_directories(d / "cp");
+                 fs::create_symlink("/dev/zero", d / "cp" / "checkpoint.state");
+               }});
+  c.push_back({"checkpoint-is-a-fifo", "a checkpoint that is a FIFO", {}, {"run", "--resume", "cp"}, 2,
+               {"cp/checkpoint.state", "not a regular file (a FIFO)"},
+               [](const fs::path& d) {
+                 fs::create_directories(d / "cp");
+                 ASSERT_EQ(mkfifo((d / "cp" / "checkpoint.state").c_str(), 0644), 0);
+               }});
+  c.push_back({"checkpoint-huge", "a checkpoint of a terabyte (sparse)", {}, {"run", "--resume", "cp"}, 2,
+               {"cp/checkpoint.state", "1099511627776 bytes", "too large for a state file"},
+               [](const fs::path& d) {
+                 put(d / "cp" / "checkpoint.state", "");
+                 fs::resize_file(d / "cp" / "checkpoint.state", uintmax_t{1} << 40);
+               }});
   c.push_back({"cached-bed-truncated", "a cached bed cut short (e.g. a copy that stopped)", {{"tiny.toml", tiny}},
                {"run", "tiny.toml", "--cache", "cache", "-q"}, 2, {"cache/bed-", "cached bed is unusable", "truncated", "--rebuild"},
                [](const fs::path& d) {
@@ -404,6 +500,9 @@ std::vector<Case> cases() {
   // -- recordings (read by the library; a recording is not an input of run or bed)
   // -- sweep files
   c.push_back({"sweep-missing", "a sweep file that does not exist", {}, {"sweep", "nope.toml"}, 2, {"nope.toml", "cannot open"}});
+  c.push_back({"sweep-is-dev-zero", "a sweep file that is a link to /dev/zero", {}, {"sweep", "zero.toml"}, 2,
+               {"zero.toml", "not a regular file (a character device)"},
+               [](const fs::path& d) { fs::create_symlink("/dev/zero", d / "zero.toml"); }});
   c.push_back({"sweep-syntax", "malformed TOML in a sweep file", {{"s.toml", "[sweep\nscene = \"tiny.toml\"\n"}}, {"sweep", "s.toml"}, 2,
                {"s.toml:1:"}});
   c.push_back({"sweep-no-scene", "a sweep without its scene", {{"s.toml", "[sweep]\nseeds = [1]\n"}}, {"sweep", "s.toml"}, 2,
@@ -450,7 +549,9 @@ std::vector<Case> cases() {
                {"run", "tiny.toml", "--cache", "cache", "--out", "out", "-q"}, 4, {"out/recording.ssrec", "File too large"},
                copy_tiny_bed, file_size_limit(64 * 1024),
                [](const fs::path& d, const Out&) {
-                 EXPECT_FALSE(fs::exists(d / "out" / "summary.json"));
+                 // the pictures stopped, the run did not: its results are all written
+                 for (const char* f : {"signals.csv", "topography.csv", "summary.json"})
+                   EXPECT_TRUE(fs::exists(d / "out" / f)) << f;
                  // the recording keeps its complete frames, cut back to the last one (not damaged)
                  ss::RecordingReader rec((d / "out" / "recording.ssrec").string());
                  EXPECT_GE(rec.frames(), 1u);
@@ -467,21 +568,24 @@ std::vector<Case> cases() {
                  }
                  EXPECT_GE(pngs, 1);
                },
-               "The frames written before stay complete PNGs and the recording keeps every complete frame (it is "
-               "cut back to the last one, so a reader finds it unfinished but undamaged); no summary.json."});
+               "The pictures stop, the run does not: it goes on to its end and writes signals.csv, topography.csv "
+               "and summary.json. The frames written before stay complete PNGs and the recording keeps every "
+               "complete frame (it is cut back to the last one, so a reader finds it unfinished but undamaged)."});
   c.push_back({"full-disk-run-frame", "run: a PNG frame does not fit (ulimit -f 8 KiB)",
                {{"tiny.toml", tiny + "[output]\nframes_every_mm = 1\nwidth_px = 320\nheight_px = 180\nview_width_mm = 20\n"}},
                {"run", "tiny.toml", "--cache", "cache", "--out", "out", "-q"}, 4,
-               {"cannot write PNG", "out/frames/frame_00000.png", "File too large"}, copy_tiny_bed, file_size_limit(8 * 1024),
+               {"cannot write PNG", "out/frames/frame_00000.png", "File too large", "summary.json are written"}, copy_tiny_bed,
+               file_size_limit(8 * 1024),
                [](const fs::path& d, const Out&) {
-                 EXPECT_FALSE(fs::exists(d / "out" / "summary.json"));
+                 for (const char* f : {"signals.csv", "topography.csv", "summary.json"})
+                   EXPECT_TRUE(fs::exists(d / "out" / f)) << f;
                  // each frame is written atomically on the writer thread: none is left half-written
                  for (const auto& e : fs::directory_iterator(d / "out" / "frames"))
                    ADD_FAILURE() << "left behind: " << e.path();
                },
                "Frames are encoded and written on a thread of their own while the run goes on; a failed write "
-               "stops the run at its next frame (or at its end) with the file's name. No half-written PNG "
-               "and no summary.json are left."});
+               "stops the pictures (not the run) and is reported, with the file's name, once the run's results "
+               "are written. No half-written PNG is left."});
   return c;
 }
 
@@ -532,8 +636,13 @@ const char* kDocHead =
     "that this page shows exactly what the command prints (regenerate it after changing a message:\n"
     "`SANDSLIDER_ERRORS_MD=$PWD/docs/errors.md build/tests/test_app --gtest_filter='Errors.*'`).\n\n"
     "Exit codes: 0 ok, 1 usage (command line), 2 bad input (scene, sweep, state files), 3 simulation\n"
-    "stopped (blow-up, not settled), 4 an output could not be written, 130 interrupted (Ctrl-C or\n"
-    "SIGTERM; what can be continued is written, see [Interruptions](#interruptions)).\n\n"
+    "stopped (blow-up, not settled, the slider through the bed), 4 an output could not be written,\n"
+    "5 internal error (out of memory, or an exception no command expected: the message names it),\n"
+    "130 interrupted (Ctrl-C or SIGTERM; what can be continued is written, see\n"
+    "[Interruptions](#interruptions)).\n\n"
+    "Every numeric scene key has a lower and an upper bound (`sandslider keys`), and work that would\n"
+    "need more memory than the machine has (a bed's grains, the run's signal rows, a frame) is refused\n"
+    "when the scene is loaded, naming the key, before anything is built.\n\n"
     "State files (beds, partial beds, checkpoints) carry a format version and a checksum per section;\n"
     "a damaged one is refused with the section and byte offset, never loaded. Recordings are read by\n"
     "`RecordingReader` (docs/recording.md): a truncated recording keeps every complete frame.\n\n";
@@ -554,7 +663,24 @@ const char* kDocTail =
     "  continues each stopped run from its checkpoint (`run --resume`).\n\n"
     "A full disk is tested with `ulimit -f` (RLIMIT_FSIZE): every output is written to a temporary\n"
     "file and renamed, so a file that does not fit leaves no half-written file behind, and the\n"
-    "files completed before it stay valid; the exit code is 4.\n";
+    "files completed before it stay valid; the exit code is 4. What the simulation computed goes\n"
+    "first: a run writes signals.csv, topography.csv and summary.json (and removes its checkpoint)\n"
+    "before it finishes its recording and video, and a frame or recording that cannot be written\n"
+    "stops the pictures, not the run; the message says what was kept. When the results themselves do\n"
+    "not fit, the finished run is kept as OUT/checkpoint.state if that fits, and `run --resume OUT`\n"
+    "writes them once there is room.\n\n"
+    "## Output folders {#output-folders}\n\n"
+    "An output folder belongs to one run (tested in `tests/app/test_run_folder.cpp`). A new run into a\n"
+    "folder holding an interrupted run's `checkpoint.state` is refused (exit 1) unless `--overwrite`;\n"
+    "otherwise, once its bed is ready, the new run removes what an earlier run wrote there\n"
+    "(signals, topography, summary, checkpoint, last good state, recordings, frames, video; no other\n"
+    "file), so that no file of another run stays beside its results. A run's checkpoint is removed\n"
+    "when the run completes. Each `run --resume` records into a file of its own\n"
+    "(`recording.resumed.ssrec`, then `recording.resumed.2.ssrec`, ...): no resume overwrites what\n"
+    "an earlier one recorded. A scene's name becomes a folder name under `out/` with every character\n"
+    "but letters, digits and `-_.+ ` replaced by `_` (`../escaped` gives `out/.._escaped`).\n\n"
+    "`render --out FILE.mp4` stopped by Ctrl-C or SIGTERM removes its temporary video and says so\n"
+    "(exit 130): a video is written whole or not at all.\n";
 
 const char* kTinyDoc =
     "## The tiny scene {#the-tiny-scene}\n\n"
