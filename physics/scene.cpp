@@ -657,7 +657,7 @@ struct Loader {
           const double v = e.value<double>().value_or(0.0);
           if (!std::isfinite(v)) fail(k, shown, "every entry must be a finite number" + unit_suffix(k));
           if (!k.range.contains(v))
-            fail(k, shown, "entry " + fmt_num(v, 10) + " must be " + k.range.phrase() + unit_suffix(k));
+            fail(k, shown, "entry " + fmt_num(v, 10) + " must be " + k.range.phrase(v) + unit_suffix(k));
           out.push_back(v * k.scale);
         }
         k.fa(scene) = std::move(out);
