@@ -79,8 +79,14 @@ target_link_libraries(sandslider_render ${SANDSLIDER_render_SCOPE} sandslider_ph
 sandslider_room(bench)
 target_link_libraries(sandslider_bench ${SANDSLIDER_bench_SCOPE} sandslider_physics sandslider_render)
 
+# app/ is a library too (the commands, the shell, sweeps, figures), so that the tests call its
+# functions in-process; the executable is app/main.cpp on top of it.
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
-add_executable(sandslider ${APP_SOURCES})
+list(REMOVE_ITEM APP_SOURCES ${CMAKE_SOURCE_DIR}/app/main.cpp)
+add_library(sandslider_app STATIC ${APP_SOURCES})
+target_link_libraries(sandslider_app PUBLIC sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT
+                      PkgConfig::READLINE)
+add_executable(sandslider ${CMAKE_SOURCE_DIR}/app/main.cpp)
 # Contact laws register themselves from their own files: link the physics archive whole so
 # that no law is dropped by the linker.
 function(sandslider_link_physics_whole target)
@@ -90,7 +96,7 @@ function(sandslider_link_physics_whole target)
       "LINKER:--whole-archive,$<TARGET_FILE:sandslider_physics>,--no-whole-archive")
   endif()
 endfunction()
-target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT PkgConfig::READLINE)
+target_link_libraries(sandslider PRIVATE sandslider_app)
 sandslider_link_physics_whole(sandslider)
 
 if(SANDSLIDER_TESTS)

@@ -7,12 +7,17 @@ include(GoogleTest)
 # (the timeout) in CI; passive, 3 s (docs/performance.md, "Two threads").
 set(SANDSLIDER_TEST_ENV OMP_WAIT_POLICY=passive)
 
-# One test executable per room: tests/<room>/*.cpp.
+# One test executable per room: tests/<room>/*.cpp, linked with the libraries that room's tests
+# call (the app tests call app/ functions in-process as well as running the binary; the physics
+# tests include the engine benchmark's LAMMPS files, bench/).
+set(TEST_LIBS_physics sandslider_render sandslider_bench)
+set(TEST_LIBS_render sandslider_render)
+set(TEST_LIBS_app sandslider_app)
 foreach(room physics render app)
   file(GLOB ROOM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
   if(ROOM_TESTS)
     add_executable(test_${room} ${ROOM_TESTS})
-    target_link_libraries(test_${room} PRIVATE sandslider_render GTest::gtest GTest::gtest_main)
+    target_link_libraries(test_${room} PRIVATE ${TEST_LIBS_${room}} GTest::gtest GTest::gtest_main)
     sandslider_link_physics_whole(test_${room})
     target_compile_definitions(test_${room} PRIVATE
       SANDSLIDER_BINARY="$<TARGET_FILE:sandslider>")

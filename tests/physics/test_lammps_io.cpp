@@ -2,17 +2,15 @@
 // expects it (header counts, box, Atoms # sphere rows, densities that give LAMMPS the disk masses),
 // dumps round-trip, "Loop time" lines are read; and the benchmark's side-wall grains reproduce
 // the plane walls' contacts exactly.
-//
-// tests/CMakeLists.txt links the test executables with the physics and render rooms, not with the
-// bench room, so the two bench sources are compiled into this test directly.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <sstream>
 #include <string>
 
-#include "bench/bench_engine.cpp"  // NOLINT(bugprone-suspicious-include)
-#include "bench/lammps_io.cpp"     // NOLINT(bugprone-suspicious-include)
+#include "bench/bench_engine.h"
+#include "bench/lammps_io.h"
+#include "physics/contact_law.h"
 #include "physics/grains.h"
 #include "physics/scene.h"
 
