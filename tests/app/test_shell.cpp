@@ -4,6 +4,7 @@
 // step counter by N; a checkpoint saved and loaded gives back the state bitwise.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "app/shell.h"
 #include "cli_run.h"
 #include "physics/experiment.h"
 #include "physics/recording.h"
@@ -361,6 +363,33 @@ TEST(Shell, SetIsValidatedAndRefusedForTheBedOnceBuilt) {
   EXPECT_NE(info.find("m = 0.006 g"), std::string::npos) << info;
   EXPECT_NE(info.find("overrides: slider.mass_g=0.006 output.width_px=200"), std::string::npos) << info;
   EXPECT_NE(info.find("200x180 px"), std::string::npos) << info;
+}
+
+// The shell is a library (app/shell.h): a session runs in-process, and completion offers the
+// command names and the words that may follow them.
+TEST(Shell, InProcessSessionHelpTyposAndCompletion) {
+  std::ostringstream out;
+  ss::app::Shell sh(out, ss::app::ShellOptions{});
+  EXPECT_EQ(sh.execute("help step"), ss::app::ShellStatus::ok);
+  EXPECT_EQ(out.str(), "step N\n  scene: advance the drive by N time steps\n");
+  out.str("");
+  EXPECT_EQ(sh.execute("stpe 3"), ss::app::ShellStatus::error);
+  EXPECT_EQ(sh.last_exit_code(), 1);
+  EXPECT_NE(out.str().find("error: unknown command 'stpe' (did you mean step?)"), std::string::npos) << out.str();
+  out.str("");
+  EXPECT_EQ(sh.execute("step 3"), ss::app::ShellStatus::error);
+  EXPECT_EQ(sh.last_exit_code(), 2);
+  EXPECT_EQ(sh.execute("# a comment"), ss::app::ShellStatus::ok);
+  EXPECT_EQ(sh.execute("quit"), ss::app::ShellStatus::quit);
+
+  const std::vector<std::string> names = ss::app::Shell::command_names();
+  for (const char* c : {"load", "step", "run", "pick", "record", "checkpoint", "help", "quit", "exit"})
+    EXPECT_NE(std::find(names.begin(), names.end(), c), names.end()) << c;
+  EXPECT_EQ(ss::app::Shell::words_after("layers", 1), (std::vector<std::string>{"on", "off"}));
+  const std::vector<std::string> layers = ss::app::Shell::words_after("layers", 2);
+  EXPECT_NE(std::find(layers.begin(), layers.end(), "grains"), layers.end());
+  EXPECT_EQ(ss::app::Shell::words_after("checkpoint", 1), (std::vector<std::string>{"save", "load"}));
+  EXPECT_TRUE(ss::app::Shell::words_after("pick", 1).empty());
 }
 
 }  // namespace

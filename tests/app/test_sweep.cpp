@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 
+#include "app/sweep.h"
 #include "cli_run.h"
 #include <signal.h>
 #include <spawn.h>
@@ -107,42 +108,14 @@ const char* kSmall = "seeds = [1, 2]\nfigure = \"pressure\"\n[grid]\n\"slider.ma
 
 using Row = std::map<std::string, std::string>;
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool q = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (q) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cur += '"';
-        ++i;
-      } else if (c == '"') {
-        q = false;
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      q = true;
-    } else if (c == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
 std::vector<Row> read_csv(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
   std::vector<Row> rows;
   if (!std::getline(in, line)) return rows;
-  const auto header = split(line);
+  const auto header = ss::app::csv_split(line);
   while (std::getline(in, line)) {
-    const auto f = split(line);
+    const auto f = ss::app::csv_split(line);
     EXPECT_EQ(f.size(), header.size()) << line;
     Row r;
     for (size_t i = 0; i < header.size() && i < f.size(); ++i) r[header[i]] = f[i];
@@ -621,6 +594,18 @@ TEST(Sweep, BadSweepFilesGetOneLineAndExit2) {
   const Result c = sh("collect " + (root() / "nowhere").string());
   EXPECT_EQ(c.code, 2) << c.out;
   EXPECT_NE(c.out.find("manifest.json"), std::string::npos) << c.out;
+}
+
+// The CSV helpers of app/sweep.h, in-process: a field csv_field quotes is read back whole by
+// csv_split (what read_csv above and `figure` rely on).
+TEST(Sweep, CsvFieldsRoundTrip) {
+  const std::vector<std::string> fields = {"plain", "with,comma", "with \"quotes\"", "", "signal 9: killed, \"x\""};
+  std::string line;
+  for (size_t i = 0; i < fields.size(); ++i) line += (i ? "," : "") + ss::app::csv_field(fields[i]);
+  EXPECT_EQ(ss::app::csv_split(line), fields);
+  EXPECT_EQ(ss::app::csv_field("a\nb"), "\"a b\"");
+  EXPECT_EQ(ss::app::fmt_double(0.1), "0.1");
+  EXPECT_EQ(ss::app::fmt_double(std::nan("")), "");
 }
 
 }  // namespace
