@@ -189,26 +189,12 @@ void expand_runs(Sweep& s) {
 
 }  // namespace
 
-Sweep load_sweep(const std::string& path, const std::string& cache) {
-  Sweep s;
-  s.file = fs::absolute(path).lexically_normal().string();
-  s.cache = cache.empty() ? "" : fs::absolute(cache).lexically_normal().string();
-  s.binary = self_exe();
-  const std::string text = read_file_bytes(path);
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(path));
-  } catch (const toml::parse_error& e) {
-    throw SweepError(path + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
-                     ": TOML syntax error: " + std::string(e.description()));
-  }
-  static const std::set<std::string> tables = {"sweep", "set", "grid", "points", "slurm"};
-  for (auto&& [k, v] : root)
-    if (!tables.count(std::string(k.str())))
-      throw SweepError(where(path, v) + ": unknown table [" + std::string(k.str()) +
-                       "] (a sweep file has [sweep], [set], [grid], [[points]], [slurm])");
+namespace {
 
-  // [sweep]
+using Grid = std::vector<std::pair<std::string, std::vector<std::string>>>;  // key -> values
+
+// [sweep]: the base scene (relative to the sweep file), name, figure, seeds.
+void read_sweep_table(const toml::table& root, const std::string& path, Sweep& s) {
   const toml::table* sw = root["sweep"].as_table();
   if (!sw) throw SweepError(path + ": missing [sweep] table (with scene = \"...\")");
   for (auto&& [k, v] : *sw) {
@@ -247,8 +233,10 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
   } else {
     s.seeds = {1};
   }
+}
 
-  // [set]
+// [set]: the fixed overrides. Returns their keys.
+std::set<std::string> read_set(const toml::table& root, const std::string& path, Sweep& s) {
   std::set<std::string> fixed_keys;
   if (const toml::node* n = root.get("set")) {
     if (!n->is_table()) throw SweepError(where(path, *n) + ": [set] must be a table of scene keys");
@@ -260,9 +248,12 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
       fixed_keys.insert(k);
     }
   }
+  return fixed_keys;
+}
 
-  // [grid]: cartesian product, keys sorted, the last one varying fastest
-  std::vector<std::pair<std::string, std::vector<std::string>>> grid;
+// [grid]: keys sorted; their cartesian product, the last one varying fastest, makes the points.
+Grid read_grid(const toml::table& root, const std::string& path, const std::set<std::string>& fixed_keys) {
+  Grid grid;
   if (const toml::node* n = root.get("grid")) {
     if (!n->is_table()) throw SweepError(where(path, *n) + ": [grid] must be a table of key = [values]");
     std::vector<std::pair<std::string, const toml::node*>> flat;
@@ -280,8 +271,12 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
     }
     std::sort(grid.begin(), grid.end());
   }
+  return grid;
+}
 
-  // [[points]]
+// [[points]]: each a table of key = value, none of them in [set] or [grid].
+std::vector<SweepPoint> read_points(const toml::table& root, const std::string& path,
+                                    const std::set<std::string>& fixed_keys, const Grid& grid) {
   std::vector<SweepPoint> base;
   if (const toml::node* n = root.get("points")) {
     const toml::array* a = n->as_array();
@@ -302,8 +297,12 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
       base.push_back(std::move(pt));
     }
   }
-  if (base.empty()) base.emplace_back();
+  return base;
+}
 
+// The points: every [[points]] entry (or one empty one) times the grid's product; and the
+// parameter columns, every key a point sets.
+void expand_points(Sweep& s, const std::vector<SweepPoint>& base, const Grid& grid) {
   for (const auto& b : base) {
     std::vector<size_t> idx(grid.size(), 0);
     while (true) {
@@ -328,8 +327,10 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
   for (const auto& p : s.points)
     for (const auto& kv : p.values) keys.insert(kv.first);
   s.keys.assign(keys.begin(), keys.end());
+}
 
-  // [slurm]
+// [slurm]: the resources of the Slurm scripts.
+void read_slurm(const toml::table& root, const std::string& path, Sweep& s) {
   if (const toml::node* n = root.get("slurm")) {
     const toml::table* t = n->as_table();
     if (!t) throw SweepError(where(path, *n) + ": [slurm] must be a table");
@@ -371,6 +372,36 @@ Sweep load_sweep(const std::string& path, const std::string& cache) {
                          " (time, partition, account, mem, job_name, cpus_per_task, max_parallel, sbatch, setup)");
     }
   }
+}
+
+}  // namespace
+
+Sweep load_sweep(const std::string& path, const std::string& cache) {
+  Sweep s;
+  s.file = fs::absolute(path).lexically_normal().string();
+  s.cache = cache.empty() ? "" : fs::absolute(cache).lexically_normal().string();
+  s.binary = self_exe();
+  const std::string text = read_file_bytes(path);
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    throw SweepError(path + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
+                     ": TOML syntax error: " + std::string(e.description()));
+  }
+  static const std::set<std::string> tables = {"sweep", "set", "grid", "points", "slurm"};
+  for (auto&& [k, v] : root)
+    if (!tables.count(std::string(k.str())))
+      throw SweepError(where(path, v) + ": unknown table [" + std::string(k.str()) +
+                       "] (a sweep file has [sweep], [set], [grid], [[points]], [slurm])");
+
+  read_sweep_table(root, path, s);
+  const std::set<std::string> fixed_keys = read_set(root, path, s);
+  const Grid grid = read_grid(root, path, fixed_keys);
+  std::vector<SweepPoint> base = read_points(root, path, fixed_keys, grid);
+  if (base.empty()) base.emplace_back();
+  expand_points(s, base, grid);
+  read_slurm(root, path, s);
   expand_runs(s);
   return s;
 }
