@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -53,6 +54,58 @@ std::string describe(const RunRecord& rec) {
   return "interrupted";
 }
 
+// What a sweep in `out` still has to run: the runs without a result (and, with retry, the failed
+// ones), and how many were done or failed before.
+struct Backlog {
+  std::vector<size_t> todo;
+  size_t done_before = 0, failed_before = 0;
+};
+Backlog backlog_of(const Sweep& s, const std::string& out, bool retry) {
+  Backlog b;
+  for (size_t i = 0; i < s.runs.size(); ++i) {
+    const RunRecord rec = read_run(out, s.runs[i]);
+    if (rec.status == RunStatus::Ok) {
+      ++b.done_before;
+    } else if (rec.status == RunStatus::Failed && !retry) {
+      ++b.failed_before;
+    } else {
+      if (rec.status == RunStatus::Failed) ++b.failed_before;
+      b.todo.push_back(i);
+    }
+  }
+  return b;
+}
+
+// SIGTERM to each running run's process group (it stops at a step boundary and keeps a
+// checkpoint), SIGKILL to one that has not exited 30 s later.
+void stop_children(std::vector<Child>& running) {
+  for (auto& c : running) {
+    if (!c.killed) {
+      c.killed = true;
+      c.term_sent = Clock::now();
+      ::kill(-c.pid, SIGTERM);
+    } else if (seconds_since(c.term_sent) > 30) {
+      ::kill(-c.pid, SIGKILL);
+    }
+  }
+}
+
+// The closing lines of a local sweep: the tally, the tables, and the failed runs (20 at most).
+void say_summary(const Sweep& s, const std::string& out, const Tally& t, double elapsed_s,
+                 const std::vector<std::string>& failures, const std::function<void(const std::string&)>& say) {
+  std::ostringstream o;
+  o << "sweep " << s.name << ": " << t.ok << " ok, " << t.failed << " failed, " << t.pending << " not run (elapsed "
+    << hms(elapsed_s) << "); " << out << "/results.csv, " << out << "/points.csv";
+  say(o.str());
+  if (!failures.empty()) {
+    say("sweep: failed runs (their error.txt and stderr.txt are in " + out + "/runs/<id>/):");
+    for (size_t k = 0; k < failures.size() && k < 20; ++k) say("  " + failures[k]);
+    if (failures.size() > 20) say("  ... and " + std::to_string(failures.size() - 20) + " more (results.csv)");
+  } else if (t.failed) {
+    say("sweep: " + std::to_string(t.failed) + " runs failed before and were not run again (--no-retry); see results.csv");
+  }
+}
+
 }  // namespace
 
 int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) {
@@ -68,19 +121,9 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
   } closer{dir_lock};
 
   write_text_atomic(out + "/manifest.json", manifest_json(s).dump(1) + "\n");
-  std::vector<size_t> todo;
-  size_t done_before = 0, failed_before = 0;
-  for (size_t i = 0; i < s.runs.size(); ++i) {
-    const RunRecord rec = read_run(out, s.runs[i]);
-    if (rec.status == RunStatus::Ok) {
-      ++done_before;
-    } else if (rec.status == RunStatus::Failed && !opt.retry) {
-      ++failed_before;
-    } else {
-      if (rec.status == RunStatus::Failed) ++failed_before;
-      todo.push_back(i);
-    }
-  }
+  const Backlog backlog = backlog_of(s, out, opt.retry);
+  const std::vector<size_t>& todo = backlog.todo;
+  const size_t done_before = backlog.done_before, failed_before = backlog.failed_before;
   write_tables(s, out);
   auto say = [&](const std::string& line) {
     if (!opt.quiet) std::cerr << line << std::endl;
@@ -156,17 +199,7 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
                              : "; stopping the " + std::to_string(running.size()) +
                                    " running (each keeps a checkpoint; the same command continues them)"));
       }
-      if (kill_children) {
-        for (auto& c : running) {
-          if (!c.killed) {
-            c.killed = true;
-            c.term_sent = Clock::now();
-            ::kill(-c.pid, SIGTERM);
-          } else if (seconds_since(c.term_sent) > 30) {
-            ::kill(-c.pid, SIGKILL);
-          }
-        }
-      }
+      if (kill_children) stop_children(running);
 
       // launch
       if (!stop_launching) {
@@ -259,17 +292,7 @@ int run_local(const Sweep& s, const std::string& out, const RunnerOptions& opt) 
   }
 
   const Tally t = write_tables(s, out);
-  std::ostringstream o;
-  o << "sweep " << s.name << ": " << t.ok << " ok, " << t.failed << " failed, " << t.pending << " not run (elapsed "
-    << hms(seconds_since(t0)) << "); " << out << "/results.csv, " << out << "/points.csv";
-  say(o.str());
-  if (!failures.empty()) {
-    say("sweep: failed runs (their error.txt and stderr.txt are in " + out + "/runs/<id>/):");
-    for (size_t k = 0; k < failures.size() && k < 20; ++k) say("  " + failures[k]);
-    if (failures.size() > 20) say("  ... and " + std::to_string(failures.size() - 20) + " more (results.csv)");
-  } else if (t.failed) {
-    say("sweep: " + std::to_string(t.failed) + " runs failed before and were not run again (--no-retry); see results.csv");
-  }
+  say_summary(s, out, t, seconds_since(t0), failures, say);
   if (stop_launching) code = kInterrupted;
   else if (t.failed) code = kSimulation;
   return code;
