@@ -30,7 +30,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
-find_package(ZLIB REQUIRED)  # recordings (physics/recording.cpp)
+find_package(ZLIB REQUIRED)  # recordings (physics/io/recording.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
@@ -41,10 +41,11 @@ pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil l
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)  # sandslider shell (app/cmd_shell.cpp)
 
-# Each room is one library; a file added to a room is picked up by the glob (re-run cmake).
+# Each room is one library; a file added to a room (or to a folder inside it: physics/engine,
+# physics/laws, ...) is picked up by the glob (re-run cmake).
 # A room with no .cpp yet is an interface library, so the tree builds at every stage.
 function(sandslider_room name)
-  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cpp)
   if(srcs)
     add_library(sandslider_${name} STATIC ${srcs})
     set(SANDSLIDER_${name}_SCOPE PUBLIC PARENT_SCOPE)

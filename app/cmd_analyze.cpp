@@ -20,9 +20,9 @@
 
 #include "app/commands.h"
 #include "app/common.h"
-#include "physics/analysis.h"
-#include "physics/experiment.h"
-#include "physics/response.h"
+#include "physics/analysis/analysis.h"
+#include "physics/experiment/experiment.h"
+#include "physics/analysis/response.h"
 
 namespace ss::app {
 namespace {

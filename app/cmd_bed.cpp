@@ -6,10 +6,10 @@
 
 #include "app/commands.h"
 #include "app/common.h"
-#include "physics/bed.h"
-#include "physics/scene.h"
-#include "physics/state_io.h"
-#include "physics/world.h"
+#include "physics/experiment/bed.h"
+#include "physics/scene/scene.h"
+#include "physics/io/state_io.h"
+#include "physics/engine/world.h"
 
 namespace ss::app {
 

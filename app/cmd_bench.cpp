@@ -21,9 +21,9 @@
 #include "app/run_output.h"
 #include "bench/bench_engine.h"
 #include "bench/bench_render.h"
-#include "physics/experiment.h"
-#include "physics/state_io.h"
-#include "physics/world.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/state_io.h"
+#include "physics/engine/world.h"
 #include "render/context.h"
 
 namespace ss::app {

@@ -16,7 +16,7 @@
 #include "app/run_output.h"
 #include "bench/bench_engine.h"
 #include "bench/bench_features.h"
-#include "physics/state_io.h"
+#include "physics/io/state_io.h"
 
 namespace ss::app {
 

@@ -15,7 +15,7 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/replay.h"
-#include "physics/export.h"
+#include "physics/io/export.h"
 
 namespace fs = std::filesystem;
 

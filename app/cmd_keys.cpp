@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "app/commands.h"
-#include "physics/scene.h"
+#include "physics/scene/scene.h"
 
 namespace ss::app {
 

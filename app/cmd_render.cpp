@@ -17,7 +17,7 @@
 #include "app/render_options.h"
 #include "app/replay.h"
 #include "app/teaching.h"
-#include "physics/coarse_grain.h"
+#include "physics/analysis/coarse_grain.h"
 #include "render/renderer.h"
 #include "render/video.h"
 

@@ -13,8 +13,8 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/run_output.h"
-#include "physics/experiment.h"
-#include "physics/state_io.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/state_io.h"
 #include "render/context.h"
 
 namespace ss::app {

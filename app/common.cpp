@@ -13,7 +13,7 @@
 #include <iostream>
 #include <stdexcept>
 
-#include "physics/atomic_file.h"
+#include "physics/io/atomic_file.h"
 
 namespace ss::app {
 

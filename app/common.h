@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "physics/bed.h"
+#include "physics/experiment/bed.h"
 
 namespace ss::app {
 

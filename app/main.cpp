@@ -4,7 +4,7 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/usage.h"
-#include "physics/isa.h"
+#include "physics/engine/isa.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sandslider " SANDSLIDER_VERSION

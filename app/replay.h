@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "physics/coarse_grain.h"
-#include "physics/recording.h"
-#include "physics/scene.h"
+#include "physics/analysis/coarse_grain.h"
+#include "physics/io/recording.h"
+#include "physics/scene/scene.h"
 
 namespace ss::app {
 

@@ -10,9 +10,9 @@
 
 #include "app/common.h"
 #include "app/replay.h"
-#include "physics/coarse_grain.h"
-#include "physics/recording.h"
-#include "physics/snapshot_build.h"
+#include "physics/analysis/coarse_grain.h"
+#include "physics/io/recording.h"
+#include "physics/snapshot/snapshot_build.h"
 #include "render/renderer.h"
 #include "render/video.h"
 

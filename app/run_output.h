@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "physics/experiment.h"
+#include "physics/experiment/experiment.h"
 
 namespace ss::app {
 

@@ -26,10 +26,10 @@
 
 #include "app/common.h"
 #include "app/usage.h"
-#include "physics/bed.h"
-#include "physics/experiment.h"
-#include "physics/scene.h"
-#include "physics/state_io.h"
+#include "physics/experiment/bed.h"
+#include "physics/experiment/experiment.h"
+#include "physics/scene/scene.h"
+#include "physics/io/state_io.h"
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "physics/snapshot.h"
+#include "physics/snapshot/snapshot.h"
 #include "render/image.h"
 
 namespace ss::app {

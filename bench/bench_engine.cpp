@@ -20,7 +20,7 @@
 #include <thread>
 
 #include "bench/lammps_io.h"
-#include "physics/world.h"
+#include "physics/engine/world.h"
 
 #ifndef SANDSLIDER_SOURCE_DIR
 #define SANDSLIDER_SOURCE_DIR "."

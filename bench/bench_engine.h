@@ -24,9 +24,9 @@
 #include <string>
 #include <vector>
 
-#include "physics/bed.h"
-#include "physics/grains.h"
-#include "physics/scene.h"
+#include "physics/experiment/bed.h"
+#include "physics/engine/grains.h"
+#include "physics/scene/scene.h"
 
 namespace ss::bench {
 

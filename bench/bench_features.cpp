@@ -9,8 +9,8 @@
 #include <limits>
 #include <sstream>
 
-#include "physics/slider.h"
-#include "physics/world.h"
+#include "physics/tools/slider.h"
+#include "physics/engine/world.h"
 
 namespace ss::bench {
 

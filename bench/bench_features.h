@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
-#include "physics/bed.h"
-#include "physics/experiment.h"
-#include "physics/scene.h"
+#include "physics/experiment/bed.h"
+#include "physics/experiment/experiment.h"
+#include "physics/scene/scene.h"
 
 namespace ss::bench {
 

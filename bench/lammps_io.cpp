@@ -11,8 +11,8 @@
 #include <ostream>
 #include <sstream>
 
-#include "physics/grains.h"
-#include "physics/scene.h"
+#include "physics/engine/grains.h"
+#include "physics/scene/scene.h"
 
 namespace ss::bench {
 

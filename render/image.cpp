@@ -15,7 +15,7 @@
 #include <memory>
 #include <thread>
 
-#include "physics/atomic_file.h"
+#include "physics/io/atomic_file.h"
 #include "render/frame_deflate.h"
 
 namespace ss {

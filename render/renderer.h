@@ -8,9 +8,9 @@
 #include <set>
 #include <string>
 
-#include "physics/coarse_grain.h"
-#include "physics/snapshot.h"
-#include "physics/streamlines.h"
+#include "physics/analysis/coarse_grain.h"
+#include "physics/snapshot/snapshot.h"
+#include "physics/analysis/streamlines.h"
 #include "render/context.h"
 #include "render/image.h"
 

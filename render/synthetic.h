@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-#include "physics/snapshot.h"
+#include "physics/snapshot/snapshot.h"
 
 namespace ss {
 

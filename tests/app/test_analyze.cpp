@@ -15,7 +15,7 @@
 #include <string>
 
 #include "cli_run.h"
-#include "physics/analysis.h"
+#include "physics/analysis/analysis.h"
 
 namespace fs = std::filesystem;
 

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 
 namespace fs = std::filesystem;
 

@@ -25,7 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 #include "cli_run.h"
 
 namespace fs = std::filesystem;

@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "cli_run.h"
-#include "physics/experiment.h"
-#include "physics/recording.h"
-#include "physics/scene.h"
-#include "physics/snapshot_build.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/recording.h"
+#include "physics/scene/scene.h"
+#include "physics/snapshot/snapshot_build.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;

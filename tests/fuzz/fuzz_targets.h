@@ -25,12 +25,12 @@
 #include <string>
 #include <zlib.h>
 
-#include "physics/experiment.h"
-#include "physics/recording.h"
-#include "physics/scene.h"
-#include "physics/slider.h"
-#include "physics/state_io.h"
-#include "physics/world.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/recording.h"
+#include "physics/scene/scene.h"
+#include "physics/tools/slider.h"
+#include "physics/io/state_io.h"
+#include "physics/engine/world.h"
 
 namespace sandslider_fuzz {
 

@@ -17,13 +17,13 @@
 #include <unistd.h>
 #include <vector>
 
-#include "physics/bed.h"
-#include "physics/contact_law.h"
-#include "physics/grains.h"
-#include "physics/pair_loop.h"
-#include "physics/scene.h"
-#include "physics/state_io.h"
-#include "physics/world.h"
+#include "physics/experiment/bed.h"
+#include "physics/laws/contact_law.h"
+#include "physics/engine/grains.h"
+#include "physics/engine/pair_loop.h"
+#include "physics/scene/scene.h"
+#include "physics/io/state_io.h"
+#include "physics/engine/world.h"
 
 namespace ss_test {
 

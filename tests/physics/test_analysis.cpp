@@ -1,5 +1,5 @@
 // Known-answer tests of the wake analysis (physics/analysis.h). Deterministic: fixed seeds.
-#include "physics/analysis.h"
+#include "physics/analysis/analysis.h"
 
 #include <gtest/gtest.h>
 

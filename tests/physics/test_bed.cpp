@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "dem_fixtures.h"
-#include "physics/bed.h"
+#include "physics/experiment/bed.h"
 
 namespace {
 

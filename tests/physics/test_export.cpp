@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "physics/atomic_file.h"
-#include "physics/export.h"
-#include "physics/recording.h"
+#include "physics/io/atomic_file.h"
+#include "physics/io/export.h"
+#include "physics/io/recording.h"
 
 namespace {
 

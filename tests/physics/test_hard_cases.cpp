@@ -13,8 +13,8 @@
 #include <string>
 
 #include "dem_fixtures.h"
-#include "physics/energy.h"
-#include "physics/experiment.h"
+#include "physics/analysis/energy.h"
+#include "physics/experiment/experiment.h"
 
 namespace {
 

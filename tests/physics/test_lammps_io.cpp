@@ -13,8 +13,8 @@
 
 #include "bench/bench_engine.cpp"  // NOLINT(bugprone-suspicious-include)
 #include "bench/lammps_io.cpp"     // NOLINT(bugprone-suspicious-include)
-#include "physics/grains.h"
-#include "physics/scene.h"
+#include "physics/engine/grains.h"
+#include "physics/scene/scene.h"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <stdexcept>
 
 #include "dem_fixtures.h"
-#include "physics/cundall_strack.h"
-#include "physics/isa.h"
+#include "physics/laws/cundall_strack.h"
+#include "physics/engine/isa.h"
 
 namespace {
 

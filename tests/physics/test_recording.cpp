@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 
 #include <sys/wait.h>
 

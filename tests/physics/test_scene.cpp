@@ -1,5 +1,5 @@
 // The scene loader: defaults, units, overrides, and one clear message per mistake.
-#include "physics/scene.h"
+#include "physics/scene/scene.h"
 
 #include <gtest/gtest.h>
 

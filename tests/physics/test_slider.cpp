@@ -7,11 +7,11 @@
 #include <cstring>
 
 #include "dem_fixtures.h"
-#include "physics/cundall_strack.h"
-#include "physics/experiment.h"
-#include "physics/rigid_world.h"
-#include "physics/slider.h"
-#include "physics/surface.h"
+#include "physics/laws/cundall_strack.h"
+#include "physics/experiment/experiment.h"
+#include "physics/analysis/rigid_world.h"
+#include "physics/tools/slider.h"
+#include "physics/analysis/surface.h"
 
 namespace {
 

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "dem_fixtures.h"
-#include "physics/bed.h"
-#include "physics/state_io.h"
+#include "physics/experiment/bed.h"
+#include "physics/io/state_io.h"
 
 namespace {
 

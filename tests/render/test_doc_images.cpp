@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "physics/coarse_grain.h"
+#include "physics/analysis/coarse_grain.h"
 #include "render/renderer.h"
 #include "toy_dem.h"
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "physics/coarse_grain.h"
-#include "physics/streamlines.h"
+#include "physics/analysis/coarse_grain.h"
+#include "physics/analysis/streamlines.h"
 
 using namespace ss;
 

@@ -5,7 +5,7 @@
 
 #include <filesystem>
 
-#include "physics/atomic_file.h"
+#include "physics/io/atomic_file.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;

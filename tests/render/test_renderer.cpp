@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "physics/coarse_grain.h"
+#include "physics/analysis/coarse_grain.h"
 #include "render/colormap.h"
 #include "render/renderer.h"
 #include "render/synthetic.h"

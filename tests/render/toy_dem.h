@@ -11,7 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "physics/snapshot.h"
+#include "physics/snapshot/snapshot.h"
 
 namespace ss::toy {
 

@@ -1,0 +1,297 @@
+#include "physics/analysis/energy.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "physics/laws/cundall_strack.h"
+#include "physics/tools/slider.h"
+#include "physics/engine/world.h"
+
+namespace ss {
+
+namespace {
+
+struct ContactTerms {
+  double elastic = 0;    // 1/2 k_N overlap^2 + 1/2 k_T |s|^2
+  double elastic_t = 0;  // the tangential and rolling springs' part, 1/2 k_T (|s|^2 + s_r^2)
+  double power = 0;      // eta_n v_n^2 - F_t . v_t (see energy.h)
+};
+
+// One touching contact of the Cundall-Strack law (the arithmetic of cundall_strack.cpp, read-only):
+// del = x_i - x_j, vr = v_i - v_j, radj = 0 for a plane wall.
+ContactTerms contact_terms(double dx, double dy, double radi, double radj, double vrx, double vry, double wi,
+                           double wj, const PairHistory& h, double kn, double kt, double mu, double mur) {
+  ContactTerms t;
+  const double rsq = dx * dx + dy * dy;
+  const double r = std::sqrt(rsq);
+  const double overlap = radi + radj - r;
+  t.elastic_t = 0.5 * kt * (h.sx * h.sx + h.sy * h.sy + h.sr * h.sr);
+  t.elastic = 0.5 * kn * overlap * overlap + t.elastic_t;
+  const double rinv = 1.0 / r, rsqinv = 1.0 / rsq;
+  const double vnnr = vrx * dx + vry * dy;
+  const double vt1 = vrx - dx * vnnr * rsqinv, vt2 = vry - dy * vnnr * rsqinv;
+  const double wr3 = (radi * wi + radj * wj) * rinv;
+  const double vtr1 = vt1 + dy * wr3, vtr2 = vt2 - dx * wr3;
+  // normal dashpot: force -eta_n v_n along del, power eta_n v_n^2
+  t.power = h.eta_n * vnnr * vnnr * rsqinv;
+  // tangential force (spring + dashpot, on the Coulomb cone if beyond it) against the slip. Its
+  // power is the tangential dissipation plus the rate of change of the spring's energy; the
+  // account subtracts the latter from states (a contact on the cone is not told apart from a
+  // sticking one reliably from the state alone: its stored spring sits on the cone).
+  const double ccel = kn * overlap * rinv - h.eta_n * vnnr * rsqinv;
+  const double fnmax = mu * std::fabs(ccel * r);
+  double fs1 = -(kt * h.sx + h.eta_t * vtr1), fs2 = -(kt * h.sy + h.eta_t * vtr2);
+  const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2);
+  if (fs > fnmax) {
+    const double ratio = fs > 0 ? fnmax / fs : 0.0;
+    fs1 *= ratio;
+    fs2 *= ratio;
+  }
+  t.power -= fs1 * vtr1 + fs2 * vtr2;
+  if (mur > 0.0) {
+    // rolling resistance: the law's own torque M on i (-M on j) with its spring left as it is
+    // (dt = 0), power M (w_i - w_j)
+    double sr = h.sr, roll = 0.0;
+    CundallStrackRolling::rolling<false, false>(radi, radj, wi, wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur,
+                                                std::fabs(ccel * r), 0.0, sr, roll);
+    t.power -= roll * (wi - wj);
+  }
+  return t;
+}
+
+// Visits every touching contact: f(terms).
+template <class F>
+void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&& f) {
+  const GrainState& g = w.grains;
+  const Scene& sc = w.scene();
+  const double kn = sc.contact.kn_N_per_m, kt = sc.contact.kt_over_kn * kn, mu = sc.contact.friction;
+  const double mur = sc.contact.rolling_friction;
+  auto grain_pair = [&](uint32_t i, uint32_t j, const PairHistory& h) {
+    const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j];
+    const double rs = g.r[i] + g.r[j];
+    if (dx * dx + dy * dy >= rs * rs) return;
+    f(contact_terms(dx, dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], h, kn, kt, mu, mur));
+  };
+  if (all_grain_pairs) {
+    // list and set-aside pairs alike (states at the start and the end)
+    for (const auto& p : w.neighbors.touching_pairs()) grain_pair(p.i, p.j, p.h);
+  } else {
+    // the list only: a pair set aside has both grains frozen, so it dissipates nothing
+    const auto& nl = w.neighbors;
+    for (uint32_t i : nl.rows)
+      for (uint32_t k = nl.start[i]; k < nl.start[i + 1]; ++k)
+        if (nl.hist[k].touching) grain_pair(i, nl.j[k], nl.hist[k]);
+  }
+  if (w.walls) {
+    for (int side = 0; side < 2; ++side) {
+      const double xw = side == 0 ? w.wall_xlo : w.wall_xhi;
+      for (const auto& [i, h] : w.wall_hist[side]) {
+        if (!h.touching) continue;
+        const double dx = g.x[i] - xw;
+        if (std::fabs(dx) >= g.r[i]) continue;
+        f(contact_terms(dx, 0.0, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, h, kn, kt, mu, mur));
+      }
+    }
+  }
+  if (sl) {
+    const double mus = sc.slider.friction;
+    for (const auto& p : sl->pairs()) {
+      if (!p.h.touching) continue;
+      double dxw, dyw, vdx, vdy;
+      sl->disk_position(p.disk, dxw, dyw);
+      const uint32_t i = p.grain;
+      const double rk = sl->disks()[p.disk].r;
+      const double dx = g.x[i] - dxw, dy = g.y[i] - dyw;
+      if (dx * dx + dy * dy >= (g.r[i] + rk) * (g.r[i] + rk)) continue;
+      sl->disk_velocity(p.disk, vdx, vdy);
+      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h, kn, kt, mus, mur));
+    }
+  }
+}
+
+double grain_ke(const GrainState& g, uint32_t i) {
+  const double rot = g.inv_I[i] > 0 ? 0.5 * g.w[i] * g.w[i] / g.inv_I[i] : 0.0;
+  return 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i]) + rot;
+}
+
+}  // namespace
+
+EnergyState energy_state(const World& w, const Slider* s) {
+  EnergyState e;
+  const GrainState& g = w.grains;
+  for (size_t i = 0; i < g.size(); ++i) {
+    if (g.fixed[i]) continue;
+    e.kinetic_J += grain_ke(g, static_cast<uint32_t>(i));
+    e.potential_J += g.m[i] * w.gravity() * g.y[i];
+  }
+  if (s) {
+    e.kinetic_J += 0.5 * s->mass() * (s->vx * s->vx + s->vy * s->vy) + 0.5 * s->inertia() * s->omega * s->omega;
+    const double ycom = s->y + std::sin(s->theta) * s->com_bx();
+    e.potential_J += s->mass() * w.gravity() * ycom;
+  }
+  for_each_contact(w, s, true, [&](const ContactTerms& t) {
+    e.elastic_J += t.elastic;
+    e.elastic_t_J += t.elastic_t;
+  });
+  return e;
+}
+
+double dissipation_power(const World& w, const Slider* s) {
+  double p = 0;
+  for_each_contact(w, s, false, [&](const ContactTerms& t) { p += t.power; });
+  return p;
+}
+
+void EnergyAccount::note_freeze_zone(const World& w) {
+  // A rebuild freezes the active grains outside the region; until then the region and the grains
+  // move less than skin/2 each, so those are within one skin of an edge now.
+  edge_grains_.clear();
+  edge_ke_.clear();
+  const ActiveRegion& reg = w.region;
+  if (reg.all()) return;
+  const GrainState& g = w.grains;
+  const double skin = w.neighbors.skin();
+  for (uint32_t i : g.active_list) {
+    if (g.x[i] > reg.xlo + skin && g.x[i] < reg.xhi - skin) continue;
+    edge_grains_.push_back(i);
+    edge_ke_.push_back(grain_ke(g, i));
+  }
+}
+
+void EnergyAccount::begin(const World& w, const Slider* s) {
+  start_ = energy_state(w, s);
+  drive_work_ = dissipated_ = window_loss_ = 0;
+  tally_ = w.scene().contact.law == "cundall_strack";
+  last_power_ = tally_ ? dissipation_power(w, s) : 0.0;
+  last_pull_ = s ? s->pull_force_N : 0.0;
+  last_push_x_ = s ? s->push_x() : 0.0;
+  imposed_work_ = 0;
+  last_y_ = s ? s->y : 0.0;
+  last_fy_ = s ? s->grain_fy : 0.0;
+  last_kick_ = s ? s->kick_force_N() : 0.0;
+  last_tip_y_ = 0.0;
+  if (s) {
+    double tx;
+    s->body_to_world(s->kick_bx(), s->kick_by(), tx, last_tip_y_);
+  }
+  steps_ = 0;
+  last_builds_ = w.neighbors.builds;
+  note_freeze_zone(w);
+}
+
+void EnergyAccount::after_step(const World& w, const Slider* s) {
+  const double dt = w.dt();
+  if (s) {
+    const double px = s->push_x();
+    drive_work_ += 0.5 * (last_pull_ + s->pull_force_N) * (px - last_push_x_);
+    last_pull_ = s->pull_force_N;
+    last_push_x_ = px;
+    if (s->mode() == SliderMode::Fixed) {
+      // the force that holds the height (it keeps the vertical acceleration zero) works as the
+      // slider is lowered: F = m g - F_grains,y
+      imposed_work_ += (s->mass() * w.gravity() - 0.5 * (last_fy_ + s->grain_fy)) * (s->y - last_y_);
+    }
+    last_y_ = s->y;
+    last_fy_ = s->grain_fy;
+    // a kick (kick.*): the downward force on the spatula tip works as the tip moves
+    double tx, ty;
+    s->body_to_world(s->kick_bx(), s->kick_by(), tx, ty);
+    const double fk = s->kick_force_N();
+    if (fk > 0 || last_kick_ > 0) imposed_work_ -= 0.5 * (last_kick_ + fk) * (ty - last_tip_y_);
+    last_kick_ = fk;
+    last_tip_y_ = ty;
+  }
+  if (tally_) {
+    const double p = dissipation_power(w, s);
+    dissipated_ += 0.5 * (last_power_ + p) * dt;
+    last_power_ = p;
+  }
+  if (w.neighbors.builds != last_builds_) {
+    const GrainState& g = w.grains;
+    for (size_t k = 0; k < edge_grains_.size(); ++k)
+      if (!g.active[edge_grains_[k]]) window_loss_ += edge_ke_[k];
+    last_builds_ = w.neighbors.builds;
+  }
+  note_freeze_zone(w);
+  ++steps_;
+}
+
+EnergyReport EnergyAccount::report(const World& w, const Slider* s) const {
+  const EnergyState now = energy_state(w, s);
+  EnergyReport r;
+  r.drive_work_J = drive_work_;
+  r.imposed_work_J = imposed_work_;
+  r.gravity_work_J = -(now.potential_J - start_.potential_J);
+  r.delta_kinetic_J = now.kinetic_J - start_.kinetic_J;
+  r.delta_elastic_J = now.elastic_J - start_.elastic_J;
+  r.dissipated_residual_J =
+      r.drive_work_J + r.imposed_work_J + r.gravity_work_J - r.delta_kinetic_J - r.delta_elastic_J;
+  // the tangential springs' energy change is in the power integral: take it out
+  r.dissipated_contacts_J = dissipated_ - (now.elastic_t_J - start_.elastic_t_J);
+  r.window_loss_J = window_loss_;
+  r.tally_available = tally_;
+  r.balance_error_J = tally_ ? r.dissipated_residual_J - r.dissipated_contacts_J - r.window_loss_J : 0.0;
+  r.energy_in_J = std::fabs(r.drive_work_J) + std::fabs(r.imposed_work_J) + std::fabs(r.gravity_work_J);
+  const double scale = std::max(r.energy_in_J, std::fabs(r.dissipated_contacts_J));
+  r.relative_error = scale > 0 ? r.balance_error_J / scale : 0.0;
+  r.steps = steps_;
+  return r;
+}
+
+nlohmann::json EnergyReport::to_json() const {
+  return {{"drive_work_J", drive_work_J},
+          {"imposed_work_J", imposed_work_J},
+          {"gravity_work_J", gravity_work_J},
+          {"delta_kinetic_J", delta_kinetic_J},
+          {"delta_elastic_J", delta_elastic_J},
+          {"dissipated_residual_J", dissipated_residual_J},
+          {"dissipated_contacts_J", tally_available ? nlohmann::json(dissipated_contacts_J) : nlohmann::json(nullptr)},
+          {"window_loss_J", window_loss_J},
+          {"balance_error_J", tally_available ? nlohmann::json(balance_error_J) : nlohmann::json(nullptr)},
+          {"energy_in_J", energy_in_J},
+          {"relative_error", tally_available ? nlohmann::json(relative_error) : nlohmann::json(nullptr)},
+          {"steps", steps}};
+}
+
+nlohmann::json EnergyAccount::save() const {
+  return {{"start", {start_.kinetic_J, start_.potential_J, start_.elastic_J, start_.elastic_t_J}},
+          {"drive_work", drive_work_},
+          {"dissipated", dissipated_},
+          {"window_loss", window_loss_},
+          {"last_power", last_power_},
+          {"last_pull", last_pull_},
+          {"last_push_x", last_push_x_},
+          {"imposed_work", imposed_work_},
+          {"last_y", last_y_},
+          {"last_fy", last_fy_},
+          {"last_kick", last_kick_},
+          {"last_tip_y", last_tip_y_},
+          {"steps", steps_},
+          {"last_builds", last_builds_},
+          {"tally", tally_},
+          {"edge_grains", edge_grains_},
+          {"edge_ke", edge_ke_}};
+}
+
+void EnergyAccount::load(const nlohmann::json& j) {
+  const auto& st = j.at("start");
+  start_ = EnergyState{st.at(0), st.at(1), st.at(2), st.at(3)};
+  drive_work_ = j.at("drive_work");
+  dissipated_ = j.at("dissipated");
+  window_loss_ = j.at("window_loss");
+  last_power_ = j.at("last_power");
+  last_pull_ = j.at("last_pull");
+  last_push_x_ = j.at("last_push_x");
+  imposed_work_ = j.at("imposed_work");
+  last_y_ = j.at("last_y");
+  last_fy_ = j.at("last_fy");
+  last_kick_ = j.value("last_kick", 0.0);  // checkpoints from before kicks existed
+  last_tip_y_ = j.value("last_tip_y", 0.0);
+  steps_ = j.at("steps");
+  last_builds_ = j.at("last_builds");
+  tally_ = j.at("tally");
+  edge_grains_ = j.at("edge_grains").get<std::vector<uint32_t>>();
+  edge_ke_ = j.at("edge_ke").get<std::vector<double>>();
+}
+
+}  // namespace ss

@@ -1,0 +1,306 @@
+#include "physics/io/export.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include "physics/io/atomic_file.h"
+#include "physics/io/recording.h"
+
+namespace ss {
+
+namespace {
+
+// Shortest text that reads back to the same double (std::to_chars round trip).
+void num(std::string& s, double v) {
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, r.ptr);
+}
+
+void inum(std::string& s, int64_t v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, r.ptr);
+}
+
+void check_grains(const FrameSnapshot& f) {
+  const size_t n = f.x_m.size();
+  if (f.y_m.size() != n || f.r_m.size() != n || f.vx_m_s.size() != n || f.vy_m_s.size() != n ||
+      f.omega_rad_s.size() != n || f.fixed.size() != n)
+    throw ExportError("frame at step " + std::to_string(f.step) + ": the grain arrays differ in length");
+}
+
+struct Centre {
+  double x, y, r;
+};
+
+Centre centre_of(const FrameSnapshot& f, int32_t i) {
+  if (i >= 0) {
+    if (static_cast<size_t>(i) >= f.x_m.size())
+      throw ExportError("frame at step " + std::to_string(f.step) + ": a contact names grain " + std::to_string(i) +
+                        " of " + std::to_string(f.x_m.size()));
+    return {f.x_m[i], f.y_m[i], f.r_m[i]};
+  }
+  const int64_t d = -1 - static_cast<int64_t>(i);
+  if (static_cast<size_t>(d) >= f.slider_disks.size())
+    throw ExportError("frame at step " + std::to_string(f.step) + ": a contact names slider disk " + std::to_string(d) +
+                      " of " + std::to_string(f.slider_disks.size()));
+  const SnapshotSliderDisk& s = f.slider_disks[static_cast<size_t>(d)];
+  return {s.x_m, s.y_m, s.r_m};
+}
+
+struct Box {
+  double xlo, xhi, ylo, yhi, zlo, zhi;
+};
+
+Box box_of(const FrameSnapshot& f, const DumpOptions& o) {
+  double rmax = 0;
+  for (double r : f.r_m) rmax = std::max(rmax, r);
+  for (const auto& d : f.slider_disks) rmax = std::max(rmax, d.r_m);
+  if (rmax <= 0) rmax = 0.5 * f.mean_diameter_m;
+  Box b{o.xlo_m, o.xhi_m, o.ylo_m, o.yhi_m, -rmax, rmax};
+  if (!(o.xlo_m < o.xhi_m) || !(o.ylo_m < o.yhi_m)) {
+    const double inf = std::numeric_limits<double>::infinity();
+    double xlo = inf, xhi = -inf, ylo = inf, yhi = -inf;
+    auto take = [&](double x, double y, double r) {
+      if (!std::isfinite(x) || !std::isfinite(y)) return;
+      xlo = std::min(xlo, x - r);
+      xhi = std::max(xhi, x + r);
+      ylo = std::min(ylo, y - r);
+      yhi = std::max(yhi, y + r);
+    };
+    for (size_t k = 0; k < f.x_m.size(); ++k) take(f.x_m[k], f.y_m[k], f.r_m[k]);
+    for (const auto& d : f.slider_disks) take(d.x_m, d.y_m, d.r_m);
+    if (!(xlo <= xhi)) {  // no particles
+      xlo = ylo = 0;
+      xhi = yhi = 2 * rmax;
+    }
+    if (!(o.xlo_m < o.xhi_m)) {
+      b.xlo = xlo;
+      b.xhi = xhi;
+    }
+    if (!(o.ylo_m < o.yhi_m)) {
+      b.ylo = ylo;
+      b.yhi = yhi;
+    }
+  }
+  return b;
+}
+
+void header(std::string& s, const FrameSnapshot& f, const DumpOptions& o, const char* count_item, size_t count) {
+  if (o.write_time) {
+    s += "ITEM: TIME\n";
+    num(s, f.time_s);
+    s += '\n';
+  }
+  s += "ITEM: TIMESTEP\n";
+  s += std::to_string(f.step);
+  s += "\nITEM: NUMBER OF ";
+  s += count_item;
+  s += '\n';
+  s += std::to_string(count);
+  s += "\nITEM: BOX BOUNDS ff ff pp\n";
+  const double L = o.millimetres ? 1e3 : 1.0;
+  const Box b = box_of(f, o);
+  const double lo[3] = {b.xlo, b.ylo, b.zlo}, hi[3] = {b.xhi, b.yhi, b.zhi};
+  for (int a = 0; a < 3; ++a) {
+    num(s, lo[a] * L);
+    s += ' ';
+    num(s, hi[a] * L);
+    s += '\n';
+  }
+}
+
+void emit(std::ostream& os, const std::string& s) {
+  os.write(s.data(), static_cast<std::streamsize>(s.size()));
+}
+
+// Writes `text` through a temporary file renamed over path (physics/atomic_file.h).
+void write_file(const std::string& path, const std::string& text) {
+  try {
+    write_file_atomic(path, text);
+  } catch (const AtomicWriteError& e) {
+    throw ExportError(path + ": cannot write: " + std::strerror(e.err));
+  }
+}
+
+std::string dump_text(const FrameSnapshot& f, const DumpOptions& o) {
+  check_grains(f);
+  const size_t n = f.x_m.size(), nd = f.slider_disks.size();
+  std::string s;
+  s.reserve(128 + (n + nd) * 160);
+  header(s, f, o, "ATOMS", n + nd);
+  s += "ITEM: ATOMS id type x y z vx vy vz radius omegaz\n";
+  const double L = o.millimetres ? 1e3 : 1.0;
+  auto row = [&](int64_t id, int type, double x, double y, double vx, double vy, double r, double w) {
+    inum(s, id);
+    s += ' ';
+    inum(s, type);
+    s += ' ';
+    num(s, x * L);
+    s += ' ';
+    num(s, y * L);
+    s += " 0 ";
+    num(s, vx * L);
+    s += ' ';
+    num(s, vy * L);
+    s += " 0 ";
+    num(s, r * L);
+    s += ' ';
+    num(s, w);
+    s += '\n';
+  };
+  for (size_t k = 0; k < n; ++k)
+    row(static_cast<int64_t>(k) + 1, f.fixed[k] ? kLammpsTypeFloorGrain : kLammpsTypeGrain, f.x_m[k], f.y_m[k],
+        f.vx_m_s[k], f.vy_m_s[k], f.r_m[k], f.omega_rad_s[k]);
+  // A slider disk moves with the rigid slider: v = v_slider + omega x (c - c_slider).
+  for (size_t d = 0; d < nd; ++d) {
+    const SnapshotSliderDisk& sd = f.slider_disks[d];
+    const double rx = sd.x_m - f.slider_x_m, ry = sd.y_m - f.slider_y_m;
+    row(static_cast<int64_t>(n + d) + 1, kLammpsTypeSliderDisk, sd.x_m, sd.y_m,
+        f.slider_vx_m_s - f.slider_omega_rad_s * ry, f.slider_vy_m_s + f.slider_omega_rad_s * rx, sd.r_m,
+        f.slider_omega_rad_s);
+  }
+  return s;
+}
+
+struct ContactGeometry {
+  double fx, fy, branch, overlap, cx, cy;
+};
+
+ContactGeometry geometry(const FrameSnapshot& f, const SnapshotContact& c) {
+  const Centre a = centre_of(f, c.i), b = centre_of(f, c.j);
+  ContactGeometry g;
+  g.fx = c.fn_N * c.nx - c.ft_N * c.ny;
+  g.fy = c.fn_N * c.ny + c.ft_N * c.nx;
+  g.branch = std::hypot(a.x - b.x, a.y - b.y);
+  g.overlap = a.r + b.r - g.branch;
+  g.cx = a.x - (a.r - 0.5 * g.overlap) * c.nx;
+  g.cy = a.y - (a.r - 0.5 * g.overlap) * c.ny;
+  return g;
+}
+
+std::string local_text(const FrameSnapshot& f, const DumpOptions& o) {
+  check_grains(f);
+  std::string s;
+  s.reserve(128 + f.contacts.size() * 200);
+  header(s, f, o, "ENTRIES", f.contacts.size());
+  s += o.ovito_bond_columns ? "ITEM: ENTRIES ParticleIdentifiers.A ParticleIdentifiers.B" : "ITEM: ENTRIES i j";
+  s += " fn ft nx ny fx fy branch overlap\n";
+  const double L = o.millimetres ? 1e3 : 1.0;
+  for (const SnapshotContact& c : f.contacts) {
+    const ContactGeometry g = geometry(f, c);
+    inum(s, lammps_id(f, c.i));
+    s += ' ';
+    inum(s, lammps_id(f, c.j));
+    for (double v : {c.fn_N, c.ft_N, c.nx, c.ny, g.fx, g.fy}) {
+      s += ' ';
+      num(s, v);
+    }
+    s += ' ';
+    num(s, g.branch * L);
+    s += ' ';
+    num(s, g.overlap * L);
+    s += '\n';
+  }
+  return s;
+}
+
+std::string csv_text(const FrameSnapshot& f) {
+  check_grains(f);
+  std::string s = "i,j,j_is_slider,fn_N,ft_N,nx,ny,fx_N,fy_N,branch_mm,overlap_mm,contact_x_mm,contact_y_mm\n";
+  s.reserve(s.size() + f.contacts.size() * 220);
+  for (const SnapshotContact& c : f.contacts) {
+    const ContactGeometry g = geometry(f, c);
+    inum(s, c.i);
+    s += ',';
+    inum(s, c.j);
+    s += c.j < 0 ? ",1" : ",0";
+    for (double v : {c.fn_N, c.ft_N, c.nx, c.ny, g.fx, g.fy, g.branch * 1e3, g.overlap * 1e3, g.cx * 1e3, g.cy * 1e3}) {
+      s += ',';
+      num(s, v);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+}  // namespace
+
+int64_t lammps_id(const FrameSnapshot& f, int32_t i) {
+  (void)centre_of(f, i);  // range check
+  if (i >= 0) return static_cast<int64_t>(i) + 1;
+  return static_cast<int64_t>(f.x_m.size()) + (-1 - static_cast<int64_t>(i)) + 1;
+}
+
+void write_lammps_dump(std::ostream& os, const FrameSnapshot& f, const DumpOptions& opt) { emit(os, dump_text(f, opt)); }
+
+void write_lammps_dump_local(std::ostream& os, const FrameSnapshot& f, const DumpOptions& opt) {
+  emit(os, local_text(f, opt));
+}
+
+void write_contacts_csv(std::ostream& os, const FrameSnapshot& f) { emit(os, csv_text(f)); }
+
+void write_contacts_csv_file(const std::string& path, const FrameSnapshot& f) { write_file(path, csv_text(f)); }
+
+void write_lammps_files(const std::string& dump_path, const std::string& local_path, const FrameSnapshot& f,
+                        const DumpOptions& opt) {
+  if (!dump_path.empty()) write_file(dump_path, dump_text(f, opt));
+  if (!local_path.empty()) write_file(local_path, local_text(f, opt));
+}
+
+size_t export_lammps(const RecordingReader& rec, size_t first, size_t last, size_t stride, const std::string& dump_path,
+                     const std::string& local_path, const DumpOptions& opt) {
+  if (stride == 0) throw ExportError(rec.path() + ": export stride 0");
+  last = std::min(last, rec.frames());
+  struct Out {
+    std::string path, tmp;
+    std::ofstream os;
+  };
+  Out outs[2];
+  const std::string* paths[2] = {&dump_path, &local_path};
+  for (int k = 0; k < 2; ++k) {
+    if (paths[k]->empty()) continue;
+    outs[k].path = *paths[k];
+    outs[k].tmp = *paths[k] + ".tmp";
+    outs[k].os.open(outs[k].tmp, std::ios::binary | std::ios::trunc);
+    if (!outs[k].os) throw ExportError(outs[k].path + ": cannot write: " + std::strerror(errno));
+  }
+  auto abandon = [&] {
+    for (auto& o : outs)
+      if (!o.tmp.empty()) {
+        o.os.close();
+        std::remove(o.tmp.c_str());
+      }
+  };
+  size_t written = 0;
+  try {
+    for (size_t k = first; k < last; k += stride) {
+      const FrameSnapshot f = rec.read(k);
+      if (outs[0].os.is_open()) emit(outs[0].os, dump_text(f, opt));
+      if (outs[1].os.is_open()) emit(outs[1].os, local_text(f, opt));
+      for (auto& o : outs)
+        if (o.os.is_open() && !o.os) throw ExportError(o.path + ": cannot write: " + std::strerror(errno));
+      ++written;
+    }
+    for (auto& o : outs) {
+      if (!o.os.is_open()) continue;
+      o.os.close();
+      if (!o.os) throw ExportError(o.path + ": cannot write: " + std::strerror(errno));
+      if (std::rename(o.tmp.c_str(), o.path.c_str()) != 0) throw ExportError(o.path + ": cannot write: " + std::strerror(errno));
+      o.tmp.clear();
+    }
+  } catch (...) {
+    abandon();
+    throw;
+  }
+  return written;
+}
+
+}  // namespace ss
