@@ -19,23 +19,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "physics/laws/history_record.h"  // DiskHistory, put_history, get_history
+
 namespace ss {
 
 class World;
 
 constexpr uint32_t kStateFormatVersion = 2;
-
-// A pair history as stored in HIST, WALL and the slider's pairs (PairHistory without the rolling
-// spring, which goes in its own section or tail): 40 bytes, padding zeroed.
-struct DiskHistory {
-  double sx, sy, eta_n, eta_t;
-  uint8_t touching;
-};
-static_assert(sizeof(DiskHistory) == 40, "the stored history record is 40 bytes");
-struct PairHistory;
-// Field by field into zeroed bytes, so that a file is a function of the state alone.
-void put_history(char* at, const PairHistory& h);
-PairHistory get_history(const char* at);  // sr = 0: the caller adds the ROLL values
 
 struct StateFileError : std::runtime_error {
   using std::runtime_error::runtime_error;

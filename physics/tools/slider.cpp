@@ -8,7 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "physics/io/state_io.h"
+#include "physics/laws/history_record.h"
 
 namespace ss {
 
