@@ -1,5 +1,5 @@
 // sandslider analyze RUN_DIR|topography.csv [--from-mm X] [--to-mm Y] [--window-mm W [--step-mm S]]
-// Re-analyses a run's wake with the analysis the run itself used (physics/analysis.h, the team
+// Re-analyses a run's wake with the analysis the run itself used (physics/analysis/analysis.h, the team
 // options for the grain diameter), over the whole wake or over stretches of it: is a wake
 // periodic all along, or in bursts? The grain diameter is the file's sample spacing (the run
 // samples the wake every d); the untouched bed (initial_h_minus_h0_mm) is the floor, cut alike.

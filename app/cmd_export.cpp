@@ -1,6 +1,6 @@
 // sandslider export RECORDING [--frame N | --frames a:b:step] [--format dump|dump-local|contacts-csv]
 //                   [--mm] [--time] --out FILE
-// Frames of a recording for the tools physicists already use (physics/export.h,
+// Frames of a recording for the tools physicists already use (physics/io/export.h,
 // docs/recording.md "Export"): a LAMMPS dump of the grains and slider disks, a LAMMPS dump local of
 // the contacts with their forces (OVITO opens both), or one frame's contacts as CSV. A range
 // writes one multi-frame dump (a trajectory).

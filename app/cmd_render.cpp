@@ -1,6 +1,6 @@
 // sandslider render RECORDING [--frames a:b:step] [--layers ...] [--camera ...] [--size WxH]
 //                   [--gl osmesa|egl] [--fps N] [--crf Q] [--layout scene|teaching] --out DIR|FILE.mp4|FILE.png
-// Re-renders frames of a recording (physics/recording.h) with any layers and camera, without
+// Re-renders frames of a recording (physics/io/recording.h) with any layers and camera, without
 // simulating again: PNG frames into a folder, one MP4, or one PNG. docs/teaching.md.
 #include <algorithm>
 #include <chrono>

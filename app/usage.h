@@ -8,7 +8,7 @@ namespace ss::app {
 
 // Levenshtein distance (case-sensitive; insert, delete, substitute), for the "did you mean" of
 // command-line words: subcommands, shell commands, sweep keys. (Scene keys use their own
-// case-insensitive distance with transpositions, physics/scene.cpp.)
+// case-insensitive distance with transpositions, physics/scene/scene.cpp.)
 size_t edit_distance(const std::string& a, const std::string& b);
 
 // "" when `word` names a subcommand of `app`; else one line naming it, the nearest command

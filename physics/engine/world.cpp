@@ -102,7 +102,7 @@ SS_IVDEP
   }
 }
 
-// One copy of the kick and drift per instruction set (physics/isa.h), the same bits.
+// One copy of the kick and drift per instruction set (physics/engine/isa.h), the same bits.
 template <bool Check, bool Pred, class... A>
 void drift_runs_baseline(A&&... a) {
   drift_runs_body<Check, Pred>(std::forward<A>(a)...);

@@ -121,7 +121,7 @@ void emit(std::ostream& os, const std::string& s) {
   os.write(s.data(), static_cast<std::streamsize>(s.size()));
 }
 
-// Writes `text` through a temporary file renamed over path (physics/atomic_file.h).
+// Writes `text` through a temporary file renamed over path (physics/io/atomic_file.h).
 void write_file(const std::string& path, const std::string& text) {
   try {
     write_file_atomic(path, text);

@@ -283,7 +283,7 @@ void save_state(const World& w, const std::string& path, const nlohmann::json& h
   }
   section("END ", "");
 
-  // physics/atomic_file.h: a temporary name per process, so that two processes saving one path
+  // physics/io/atomic_file.h: a temporary name per process, so that two processes saving one path
   // at once (two runs settling the same bed into one cache, as ctest's parallel tests do; a
   // sweep locks its beds) do not truncate each other's file. The last rename wins, and a bed is
   // the same bytes from either.

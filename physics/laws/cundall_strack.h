@@ -11,7 +11,7 @@
 //
 // Two paths, the same bits: force() for one pair (walls, tools), and force_block() for the pair
 // loop (pair_loop.h), which runs the shared arithmetic (core()) over a block of pairs without
-// branches, so that the compiler vectorizes it (with AVX2 where the CPU has it, physics/isa.h),
+// branches, so that the compiler vectorizes it (with AVX2 where the CPU has it, physics/engine/isa.h),
 // then the Coulomb cap (cap(), the exact cone test) on the few pairs near or on the cone.
 //
 // Rolling resistance (contact.rolling_friction = mu_r > 0, an addition to the paper's model, off
@@ -261,7 +261,7 @@ struct CundallStrackLaw {
       b.scratch[kShrmag2][l] = shx * shx + shy * shy;
     }
   }
-  // One copy of pass 2's lanes per instruction set (physics/isa.h), the same bits.
+  // One copy of pass 2's lanes per instruction set (physics/engine/isa.h), the same bits.
   template <bool Update, bool Pred>
   void force_lanes_baseline(PairBlock& b, double dt) const {
     force_lanes<Update, Pred>(b, dt);

@@ -93,7 +93,7 @@ struct RunParams {
   double rest_time_s = 0.05;             // the slider rests at least this long (then until at rest) before the drive
   double max_overlap_fraction = 0.2;     // blow-up guard: overlap / d beyond this stops the run
   int threads = 1;                       // force loop and integration threads
-  bool energy_balance = false;           // keep the energy account (physics/energy.h) in summary.json
+  bool energy_balance = false;           // keep the energy account (physics/analysis/energy.h) in summary.json
 };
 
 // Kicks (the paper's way of measuring the response in the stable regime): a brief downward force

@@ -37,7 +37,7 @@ inline std::filesystem::path fresh_dir(const std::string& room, const std::strin
 }
 
 // The whole file as bytes ("" when it cannot be read).
-// Temporary files a writer of `name` in `dir` would leave (physics/atomic_file.h names them
+// Temporary files a writer of `name` in `dir` would leave (physics/io/atomic_file.h names them
 // NAME.tmp.<pid> of the writing process, which a test of the CLI does not know).
 inline std::vector<std::string> temps_left(const std::filesystem::path& dir, const std::string& name) {
   std::vector<std::string> out;

@@ -1,4 +1,4 @@
-// Known-answer tests of the wake analysis (physics/analysis.h). Deterministic: fixed seeds.
+// Known-answer tests of the wake analysis (physics/analysis/analysis.h). Deterministic: fixed seeds.
 #include "physics/analysis/analysis.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // normal impacts (restitution, contact duration, energy), oblique impacts in gross sliding, a disk
 // going from sliding to rolling, and stick/slip of grains on an inclined row of fixed grains.
 //
-// Our law does NOT clamp the normal force at zero (physics/cundall_strack.cpp follows LAMMPS
+// Our law does NOT clamp the normal force at zero (physics/laws/cundall_strack.cpp follows LAMMPS
 // gran/hooke/history: the end of a contact is slightly attractive), so the plain linear
 // spring-dashpot formulas hold: e = exp(-zeta pi / sqrt(1 - zeta^2)) and t_c = pi / omega_d,
 // contact ending when the overlap returns to zero.
@@ -524,7 +524,7 @@ TEST(Incline, NonRotatingBlockSticksBelowFrictionAngleAndSlidesAbove) {
 
 // ------------------------------------------------------------------ rolling resistance
 
-// contact.rolling_friction = mu_r (physics/cundall_strack.h): a torque up to mu_r R_r |F_n| against
+// contact.rolling_friction = mu_r (physics/laws/cundall_strack.h): a torque up to mu_r R_r |F_n| against
 // the relative rotation of the two grains, R_r = r_i r_j / (r_i + r_j).
 //
 // A disk (radius R = d/2) rolling without slip at v0 on the large fixed grain (radius 50 d, flat

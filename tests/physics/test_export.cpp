@@ -1,4 +1,4 @@
-// Exports (physics/export.h): the LAMMPS dump and dump local parse back as LAMMPS dumps (items,
+// Exports (physics/io/export.h): the LAMMPS dump and dump local parse back as LAMMPS dumps (items,
 // counts, box, columns) and carry the snapshot's values exactly (forces included); LAMMPS itself
 // reads the dump when it is installed; the contacts CSV; trajectories from a recording.
 #include <gtest/gtest.h>

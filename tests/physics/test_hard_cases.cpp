@@ -3,7 +3,7 @@
 // short track: a heavy slider, an overhanging spatula, extreme push points, a fast drive, a bed
 // three grains thick, a dropped slider, a time step just under the refusal limit, and grains
 // pressed between the slider and the floor. Each either runs with bounded overlaps and a closed
-// energy balance (physics/energy.h) or stops with a clear message; never a NaN. The documented
+// energy balance (physics/analysis/energy.h) or stops with a clear message; never a NaN. The documented
 // runs at the paper's k_N are in docs/hard_cases.md.
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
-// The blocked pair loop (physics/pair_loop.h) and its two paths: a law with a vectorized
+// The blocked pair loop (physics/engine/pair_loop.h) and its two paths: a law with a vectorized
 // force_block() (Cundall-Strack) and a law with only a scalar force() (the generic path, taken by
 // any law added later). Both must give the very same bits as the scalar law, pair by pair and
-// over a whole run, and so must the two copies of the hot loops (baseline and AVX2, physics/isa.h).
+// over a whole run, and so must the two copies of the hot loops (baseline and AVX2, physics/engine/isa.h).
 #include <cstdlib>
 #include <cstring>
 #include <random>

@@ -1,4 +1,4 @@
-// Recordings (physics/recording.h): frames round-trip bitwise with random access; a recording cut
+// Recordings (physics/io/recording.h): frames round-trip bitwise with random access; a recording cut
 // at any byte, or with any single byte corrupted, gives the frames before the damage exactly and
 // a clear error (file, frame) for the rest, never a crash; files that are not recordings are
 // refused by name. Snapshots are built by hand: no simulation.

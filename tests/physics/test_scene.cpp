@@ -312,7 +312,7 @@ TEST(SceneErrors, DtOverTcAboveAFifthRefused) {
   EXPECT_TRUE(mentions(error_of("[run]\ndt_over_tc = 0\n").what(), "must be in (0, 0.2]"));
 }
 
-// The predicted dashpot has a smaller stable range (physics/scene.cpp, cross_check).
+// The predicted dashpot has a smaller stable range (physics/scene/scene.cpp, cross_check).
 TEST(SceneErrors, DtOverTcAboveTheLimitOfThePredictedDashpotRefused) {
   const std::string pred = "[contact]\ndashpot_velocity = \"predicted\"\n[run]\n";
   SceneError e = error_of(pred + "dt_over_tc = 0.15\n");
