@@ -27,9 +27,9 @@
 #include "bench/bench_engine.h"
 #include "bench/bench_render.h"
 #include "bench/slider_lammps.h"
-#include "physics/experiment.h"
-#include "physics/state_io.h"
-#include "physics/world.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/state_io.h"
+#include "physics/engine/world.h"
 #include "render/context.h"
 
 namespace ss::app {

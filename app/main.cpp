@@ -5,8 +5,8 @@
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/usage.h"
-#include "physics/isa.h"
-#include "physics/scene.h"
+#include "physics/engine/isa.h"
+#include "physics/scene/scene.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sandslider " SANDSLIDER_VERSION

@@ -21,7 +21,7 @@
 
 #include "app/common.h"
 #include "app/sweep_detail.h"
-#include "physics/state_io.h"
+#include "physics/io/state_io.h"
 
 namespace fs = std::filesystem;
 

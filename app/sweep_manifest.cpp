@@ -7,7 +7,7 @@
 #include <fstream>
 
 #include "app/sweep_detail.h"
-#include "physics/experiment.h"
+#include "physics/experiment/experiment.h"
 
 namespace fs = std::filesystem;
 

@@ -16,10 +16,10 @@
 
 #include "app/sweep_detail.h"
 #include "app/usage.h"
-#include "physics/bed.h"
-#include "physics/experiment.h"
-#include "physics/file_read.h"
-#include "physics/scene.h"
+#include "physics/experiment/bed.h"
+#include "physics/experiment/experiment.h"
+#include "physics/io/file_read.h"
+#include "physics/scene/scene.h"
 
 namespace fs = std::filesystem;
 

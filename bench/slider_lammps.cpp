@@ -11,10 +11,10 @@
 #include <stdexcept>
 
 #include "bench/lammps_io.h"
-#include "physics/contact_law.h"
-#include "physics/experiment.h"
-#include "physics/slider.h"
-#include "physics/world.h"
+#include "physics/laws/contact_law.h"
+#include "physics/experiment/experiment.h"
+#include "physics/tools/slider.h"
+#include "physics/engine/world.h"
 
 namespace ss::bench {
 
@@ -178,7 +178,7 @@ SliderAtoms write_slider_data(const std::string& data_path, const std::string& b
   // fix rigid infile: ID masstotal xcm ycm zcm ixx iyy izz ixy ixz iyz vxcm vycm vzcm lx ly lz ixcm iycm izcm
   const double I = sl.inertia() / (u.mass_kg * d * d);
   std::ofstream b(body_path, std::ios::binary | std::ios::trunc);
-  b << "# the slider of sandslider: mass, centre of mass, inertia (physics/slider.cpp), velocity, angular momentum\n1\n";
+  b << "# the slider of sandslider: mass, centre of mass, inertia (physics/tools/slider.cpp), velocity, angular momentum\n1\n";
   b << "1 " << exact(M) << ' ' << exact(cx) << ' ' << exact(cy) << " 0 " << exact(0.5 * I) << ' ' << exact(0.5 * I)
     << ' ' << exact(I) << " 0 0 0 " << exact(vx) << ' ' << exact(vy) << " 0 0 0 " << exact(I * om) << " 0 0 0\n";
   if (!b) throw std::runtime_error(body_path + ": write failed");

@@ -11,7 +11,7 @@
 //   3. LAMMPS side: grains as in the engine bench (gran/hooke/history, nve/sphere disc, freeze);
 //      the slider's disks as atoms of one `fix rigid` body (bodystyle group) in 2D (enforce2d),
 //      its mass, centre of mass, inertia, velocity and angular momentum imposed by `infile` (ours,
-//      from physics/slider.cpp); gravity on every atom with the masses placed so that the total is
+//      from physics/tools/slider.cpp); gravity on every atom with the masses placed so that the total is
 //      m g at our centre of mass; the drive a `fix addforce` on a massless-ish point atom of the
 //      body at the push point, k (x0 + v t - x_push): force and torque r x F both follow; kicks
 //      (kick.*) a `fix addforce` on a point atom at the spatula tip. Slider-grain pairs use
@@ -33,8 +33,8 @@
 #include <vector>
 
 #include "bench/bench_engine.h"
-#include "physics/bed.h"
-#include "physics/scene.h"
+#include "physics/experiment/bed.h"
+#include "physics/scene/scene.h"
 
 namespace ss::bench {
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "cli_run.h"
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 
 namespace fs = std::filesystem;
 

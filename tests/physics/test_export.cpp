@@ -1,4 +1,4 @@
-// Exports (physics/export.h): the LAMMPS dump and dump local parse back as LAMMPS dumps (items,
+// Exports (physics/io/export.h): the LAMMPS dump and dump local parse back as LAMMPS dumps (items,
 // counts, box, columns) and carry the snapshot's values exactly (forces included); LAMMPS itself
 // reads the dump when it is installed; the contacts CSV; trajectories from a recording.
 #include <gtest/gtest.h>
@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "physics/atomic_file.h"
-#include "physics/export.h"
-#include "physics/recording.h"
+#include "physics/io/atomic_file.h"
+#include "physics/io/export.h"
+#include "physics/io/recording.h"
 
 namespace {
 

@@ -10,9 +10,9 @@
 
 #include "bench/bench_engine.h"
 #include "bench/lammps_io.h"
-#include "physics/contact_law.h"
-#include "physics/grains.h"
-#include "physics/scene.h"
+#include "physics/laws/contact_law.h"
+#include "physics/engine/grains.h"
+#include "physics/scene/scene.h"
 
 namespace {
 

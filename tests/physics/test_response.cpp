@@ -1,4 +1,4 @@
-// Kick responses (physics/response.h): the growth per cycle and the wavelength recovered from
+// Kick responses (physics/analysis/response.h): the growth per cycle and the wavelength recovered from
 // synthetic damped, sustained and growing oscillations with noise, and a kick on a small scene
 // that changes the slider's response while a scene without kicks runs the very same bits.
 #include <gtest/gtest.h>
@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "dem_fixtures.h"
-#include "physics/energy.h"
-#include "physics/experiment.h"
-#include "physics/response.h"
+#include "physics/analysis/energy.h"
+#include "physics/experiment/experiment.h"
+#include "physics/analysis/response.h"
 
 namespace {
 

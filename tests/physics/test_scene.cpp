@@ -1,5 +1,5 @@
 // The scene loader: defaults, units, overrides, and one clear message per mistake.
-#include "physics/scene.h"
+#include "physics/scene/scene.h"
 
 #include <gtest/gtest.h>
 
@@ -312,7 +312,7 @@ TEST(SceneErrors, DtOverTcAboveAFifthRefused) {
   EXPECT_TRUE(mentions(error_of("[run]\ndt_over_tc = 0\n").what(), "must be in (0, 0.2]"));
 }
 
-// The predicted dashpot has a smaller stable range (physics/scene.cpp, cross_check).
+// The predicted dashpot has a smaller stable range (physics/scene/scene.cpp, cross_check).
 TEST(SceneErrors, DtOverTcAboveTheLimitOfThePredictedDashpotRefused) {
   const std::string pred = "[contact]\ndashpot_velocity = \"predicted\"\n[run]\n";
   SceneError e = error_of(pred + "dt_over_tc = 0.15\n");
