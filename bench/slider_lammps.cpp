@@ -237,7 +237,8 @@ std::string lammps_input(const Scene& s, const LjUnits& u, const SliderAtoms& a,
   const double fk = s.kick.force_over_mg * sl.mass() * 9.81 / (u.mass_kg * u.length_m / (t0 * t0));
   for (double at : s.kick.at_m) {
     const double ta = at / s.drive.speed_m_s / t0, tb = ta + s.kick.duration_s / t0;
-    kick += (kick.empty() ? "" : "+") + std::string("(v_t>=") + exact(ta) + ")*(v_t<" + exact(tb) + ")";
+    if (!kick.empty()) kick += '+';
+    kick += "(v_t>=" + exact(ta) + ")*(v_t<" + exact(tb) + ")";
   }
   if (!kick.empty()) o << "variable        fkick equal -" << exact(fk) << "*(" << kick << ")\n";
   // The forces on the body's atoms come before fix rigid: its setup() sums the atoms' forces for

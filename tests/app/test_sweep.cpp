@@ -601,7 +601,10 @@ TEST(Sweep, BadSweepFilesGetOneLineAndExit2) {
 TEST(Sweep, CsvFieldsRoundTrip) {
   const std::vector<std::string> fields = {"plain", "with,comma", "with \"quotes\"", "", "signal 9: killed, \"x\""};
   std::string line;
-  for (size_t i = 0; i < fields.size(); ++i) line += (i ? "," : "") + ss::app::csv_field(fields[i]);
+  for (size_t i = 0; i < fields.size(); ++i) {
+    if (i) line += ',';
+    line += ss::app::csv_field(fields[i]);
+  }
   EXPECT_EQ(ss::app::csv_split(line), fields);
   EXPECT_EQ(ss::app::csv_field("a\nb"), "\"a b\"");
   EXPECT_EQ(ss::app::fmt_double(0.1), "0.1");
