@@ -158,6 +158,7 @@ std::string encode_frame(const FrameSnapshot& f, double travel_x_m) {
   e.array("grains/omega_rad_s", f.omega_rad_s);
   e.array("grains/fixed", f.fixed);
   e.array("grains/active", f.active);
+  if (!f.grain_id.empty()) e.array("grains/id", f.grain_id);
   const size_t nc = f.contacts.size();
   std::vector<int32_t> ci(nc), cj(nc);
   std::vector<double> fn(nc), ft(nc), nx(nc), ny(nc);
@@ -242,6 +243,7 @@ class Decoder {
     return vec<T>(name, &one)[0];
   }
   uint64_t count(const std::string& name) const { return find(name).count; }
+  bool has(const std::string& name) const { return arrays_.count(name) != 0; }
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw RecordingError(where_ + ": " + what); }
@@ -275,6 +277,8 @@ FrameSnapshot decode_frame(const std::string& raw, const std::string& where) {
   f.omega_rad_s = d.vec<double>("grains/omega_rad_s", &ng);
   f.fixed = d.vec<uint8_t>("grains/fixed", &ng);
   f.active = d.vec<uint8_t>("grains/active", &ng);
+  // stable grain ids: absent in recordings made before they were recorded (grain_id stays empty)
+  if (d.has("grains/id")) f.grain_id = d.vec<int32_t>("grains/id", &ng);
   const uint64_t nc = d.count("contacts/i");
   const auto ci = d.vec<int32_t>("contacts/i", &nc), cj = d.vec<int32_t>("contacts/j", &nc);
   const auto fn = d.vec<double>("contacts/fn_N", &nc), ft = d.vec<double>("contacts/ft_N", &nc);
@@ -409,7 +413,8 @@ void RecordingWriter::append(const FrameSnapshot& f, double travel_x_m) {
   if (fd_ < 0) throw RecordingError(path_ + ": append after close");
   const size_t ng = f.x_m.size();
   if (f.y_m.size() != ng || f.r_m.size() != ng || f.vx_m_s.size() != ng || f.vy_m_s.size() != ng ||
-      f.omega_rad_s.size() != ng || f.fixed.size() != ng || f.active.size() != ng)
+      f.omega_rad_s.size() != ng || f.fixed.size() != ng || f.active.size() != ng ||
+      (!f.grain_id.empty() && f.grain_id.size() != ng))
     throw RecordingError(path_ + ": frame " + std::to_string(frames_) +
                          ": the grain arrays of the snapshot differ in length (x_m has " + std::to_string(ng) + ")");
   const std::string raw = encode_frame(f, travel_x_m);

@@ -33,6 +33,10 @@ struct FrameSnapshot {
   std::vector<double> x_m, y_m, r_m, vx_m_s, vy_m_s, omega_rad_s;
   std::vector<uint8_t> fixed;        // 1 = floor grain (never moves)
   std::vector<uint8_t> active;       // 1 = integrated this step (inside the window)
+  // The grain's id along a run (its index in the world, which never reorders): stable from frame
+  // to frame, while the snapshot index i of a grain changes as grains enter and leave the
+  // recorded window. Empty = not known (recordings made before ids were recorded): see id_of().
+  std::vector<int32_t> grain_id;
 
   std::vector<SnapshotContact> contacts;
 
@@ -43,6 +47,7 @@ struct FrameSnapshot {
   std::vector<SnapshotSliderDisk> slider_disks;
 
   size_t grain_count() const { return x_m.size(); }
+  int32_t id_of(size_t i) const { return grain_id.empty() ? static_cast<int32_t>(i) : grain_id[i]; }
 };
 
 }  // namespace ss

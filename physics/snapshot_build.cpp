@@ -32,6 +32,7 @@ FrameSnapshot make_snapshot(const World& w, const Slider* slider, double xlo, do
     f.omega_rad_s.push_back(g.w[i]);
     f.fixed.push_back(g.fixed[i]);
     f.active.push_back(g.active[i]);
+    f.grain_id.push_back(static_cast<int32_t>(i));
   }
   // grain-grain contacts of the list, forces at the current state (dt = 0: no history change)
   const auto& nl = w.neighbors;
