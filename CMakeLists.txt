@@ -40,6 +40,7 @@ pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)  # sandslider shell (app/cmd_shell.cpp)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # sandslider serve (app/serve.cpp)
 
 # Each room is one library; a file added to a room is picked up by the glob (re-run cmake).
 # A room with no .cpp yet is an interface library, so the tree builds at every stage.
@@ -92,6 +93,16 @@ function(sandslider_link_physics_whole target)
 endfunction()
 target_link_libraries(sandslider PRIVATE sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT PkgConfig::READLINE)
 sandslider_link_physics_whole(sandslider)
+# The viewer's page (app/web/*) compiled into the binary, so that `sandslider serve` works from an
+# installed or moved binary with no source tree and no network.
+file(GLOB WEB_ASSETS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/web/*)
+set(WEB_ASSETS_CPP ${CMAKE_BINARY_DIR}/generated/web_assets.cpp)
+add_custom_command(OUTPUT ${WEB_ASSETS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_SOURCE_DIR}/app/web -DOUT=${WEB_ASSETS_CPP} -P ${CMAKE_SOURCE_DIR}/app/web_embed.cmake
+  DEPENDS ${WEB_ASSETS} ${CMAKE_SOURCE_DIR}/app/web_embed.cmake
+  COMMENT "Embedding the viewer's page (app/web)")
+target_sources(sandslider PRIVATE ${WEB_ASSETS_CPP})
+target_link_libraries(sandslider PRIVATE PkgConfig::HTTPLIB)
 
 if(SANDSLIDER_TESTS)
   enable_testing()

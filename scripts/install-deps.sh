@@ -14,6 +14,8 @@ PKGS=(
   lammps
   gnuplot-nox  # the study figures of scripts/instability and scripts/stability
   clang libclang-rt-dev  # libFuzzer targets (scripts/fuzz.sh); libclang-rt-dev holds the libFuzzer runtime
+  libcpp-httplib-dev  # the HTTP server of `sandslider serve` (app/serve.cpp)
+  chromium  # the headless browser of the viewer's end-to-end test (tests/app/test_serve.cpp; skipped without it)
 )
 missing=()
 for p in "${PKGS[@]}"; do
