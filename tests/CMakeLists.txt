@@ -21,6 +21,11 @@ foreach(room physics render app)
   endif()
 endforeach()
 
+# The viewer's API tests (tests/app/test_serve.cpp) talk to `sandslider serve` with httplib's client.
+if(TARGET test_app)
+  target_link_libraries(test_app PRIVATE PkgConfig::HTTPLIB)
+endif()
+
 # Physics that must emerge (ripples): whole runs of small scenes, minutes each, so they get their
 # own executable, a longer timeout and the label "emergent" (`ctest -L emergent` / `-LE emergent`).
 file(GLOB EMERGENT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/emergent/*.cpp)

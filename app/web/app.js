@@ -57,6 +57,10 @@ function show(k) {
     if (!S.busy) pump();
   });
 }
+// resolves once no frame is being loaded or waiting
+function idle() {
+  return S.busy ? new Promise((r) => S.waiters.push(() => setTimeout(() => idle().then(r), 0))) : Promise.resolve();
+}
 async function pump() {
   S.busy = true;
   while (S.pending !== null) {
@@ -71,6 +75,7 @@ async function pump() {
     waiters.forEach((w) => w());
   }
   S.busy = false;
+  S.waiters.splice(0).forEach((w) => w());
 }
 async function load(k) {
   if (S.frames === 0) return;
@@ -288,7 +293,7 @@ function setupTraces() {
 async function play() {
   if (S.playing) return;
   S.playing = true;
-  $('b-play').innerHTML = '&#x23F8;&#xFE0E;';
+  $('b-play').innerHTML = '&#x2016;';
   while (S.playing) {
     const t0 = performance.now();
     if (S.frame + 1 < S.frames) await show(S.frame + 1);
@@ -389,11 +394,12 @@ async function poll() {
 
 // ---- the query-string script of the end-to-end test (tests/app/test_serve.cpp) --------------------------
 async function scripted() {
+  if (Q.has('width')) { S.width = parseFloat(Q.get('width')) || S.width; $('cam-width').value = S.width; }
   if (Q.has('frame')) await show(parseInt(Q.get('frame'), 10));
-  for (let i = 0, n = parseInt(Q.get('steps') || '0', 10); i < n; ++i) { $('b-next').click(); await show(S.frame); }
-  for (const name of (Q.get('off') || '').split(',').filter(Boolean)) { const cb = $('layer-' + name); if (cb && cb.checked) { cb.click(); } }
-  for (const name of (Q.get('on') || '').split(',').filter(Boolean)) { const cb = $('layer-' + name); if (cb && !cb.checked) { cb.click(); } }
-  await show(S.frame);
+  // the buttons and checkboxes themselves, each followed by the frame it asks for
+  for (let i = 0, n = parseInt(Q.get('steps') || '0', 10); i < n; ++i) { $('b-next').click(); await idle(); }
+  for (const name of (Q.get('off') || '').split(',').filter(Boolean)) { const cb = $('layer-' + name); if (cb && cb.checked) { cb.click(); await idle(); } }
+  for (const name of (Q.get('on') || '').split(',').filter(Boolean)) { const cb = $('layer-' + name); if (cb && !cb.checked) { cb.click(); await idle(); } }
   if (Q.has('click')) {
     // a real click on the image, at an image pixel: the page maps it to the world itself
     const [px, py] = Q.get('click').split(',').map(Number);
@@ -402,6 +408,7 @@ async function scripted() {
     img.dispatchEvent(new MouseEvent('mousedown', { clientX: cx, clientY: cy, bubbles: true }));
     window.dispatchEvent(new MouseEvent('mouseup', { clientX: cx, clientY: cy, bubbles: true }));
     for (let i = 0; i < 100 && !S.pick; ++i) await sleep(20);
+    await idle();
   }
   if (Q.has('pick')) await pickById(parseInt(Q.get('pick'), 10));
   if (Q.has('then')) await show(S.frame + parseInt(Q.get('then'), 10));  // follow the picked grain
