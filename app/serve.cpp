@@ -13,6 +13,9 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <deque>
+#include <functional>
+#include <future>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -321,6 +324,54 @@ class LiveRun {
   std::atomic<bool> interrupted_{false};
 };
 
+// ---- one thread owns the renderer: its offscreen context is current on that thread only -------------
+class RenderThread {
+ public:
+  RenderThread() : thread_([this] { loop(); }) {}
+  ~RenderThread() {
+    {
+      std::lock_guard l(mu_);
+      quit_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  // Runs fn(renderer) on the render thread and waits for it; rethrows what fn threw.
+  void run(const std::function<void(Renderer&)>& fn) {
+    std::packaged_task<void()> task([&] { fn(*renderer_); });
+    std::future<void> done = task.get_future();
+    {
+      std::lock_guard l(mu_);
+      queue_.push_back(std::move(task));
+    }
+    cv_.notify_one();
+    done.get();
+  }
+
+ private:
+  void loop() {
+    renderer_ = std::make_unique<Renderer>();
+    for (;;) {
+      std::packaged_task<void()> task;
+      {
+        std::unique_lock l(mu_);
+        cv_.wait(l, [&] { return quit_ || !queue_.empty(); });
+        if (queue_.empty()) break;
+        task = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      task();
+    }
+    renderer_.reset();
+  }
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::packaged_task<void()>> queue_;
+  bool quit_ = false;
+  std::unique_ptr<Renderer> renderer_;
+  std::thread thread_;
+};
+
 // ---- the viewer ---------------------------------------------------------------------------------
 class Viewer {
  public:
@@ -472,10 +523,8 @@ class Viewer {
     }
     FrameLayout layout;
     std::vector<uint8_t> png;
-    {
-      std::lock_guard l(render_mu_);  // one offscreen context, one frame at a time
-      if (!renderer_) renderer_ = std::make_unique<Renderer>();
-      renderer_->render_into(image_, f, o, flow.get(), &forces, &layout);
+    render_.run([&](Renderer& renderer) {  // one offscreen context, one frame at a time
+      renderer.render_into(image_, f, o, flow.get(), &forces, &layout);
       image_.text.clear();
       image_.set_text("scene", scene_.name);
       image_.set_text("frame", std::to_string(k));
@@ -485,7 +534,7 @@ class Viewer {
       PngWriteOptions po;
       po.threads = 1;
       encode_png(image_, po, png);
-    }
+    });
     const json view = {{"frame", k},
                        {"x0_mm", layout.view_x0_m * 1e3},
                        {"y0_mm", layout.view_y0_m * 1e3},
@@ -686,9 +735,8 @@ class Viewer {
   Scene scene_;
   fs::path folder_;
   int default_w_ = 960, default_h_ = 540;
-  std::mutex render_mu_;
-  std::unique_ptr<Renderer> renderer_;
-  Image image_;
+  RenderThread render_;
+  Image image_;  // used on the render thread only
   std::mutex trace_mu_;
   std::vector<TraceRow> rows_;
   double y0_m_ = NAN;

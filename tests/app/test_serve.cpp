@@ -289,7 +289,9 @@ TEST_F(ServeRecording, SeveralClientsAtOnce) {
     th.emplace_back([&, t] {
       auto c = server_->client();
       for (int i = 0; i < 6; ++i) {
-        auto r = c.Get(("/api/frame/" + std::to_string((t + i) % 3) + ".png?size=320x180").c_str());
+        // different sizes and layers on different worker threads: one render thread serves them all
+        auto r = c.Get(("/api/frame/" + std::to_string((t + i) % 3) + ".png?size=" + (i % 2 ? "320x180" : "480x270") +
+                        (t % 2 ? "&layers=grains,speed" : "")).c_str());
         if (r && r->status == 200 && r->body.size() > 8 && r->body.compare(1, 3, "PNG") == 0) ++ok;
         auto p = c.Get("/api/info");
         if (p && p->status == 200) ++ok;
