@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "physics/snapshot.h"
+#include "physics/snapshot/snapshot.h"
 
 namespace ss::app {
 

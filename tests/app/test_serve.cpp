@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "cli_run.h"
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;

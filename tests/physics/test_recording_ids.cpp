@@ -1,4 +1,4 @@
-// Stable grain ids in recordings (physics/recording.h, "grains/id"): written when the snapshot
+// Stable grain ids in recordings (physics/io/recording.h, "grains/id"): written when the snapshot
 // has them and read back; a recording made before they existed (tests/golden/small, by an older
 // binary) still loads, with no ids, and id_of() falls back to the index in the frame.
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <string>
 
-#include "physics/recording.h"
+#include "physics/io/recording.h"
 
 namespace {
 
