@@ -19,6 +19,7 @@
 #include "physics/experiment/bed.h"
 #include "physics/experiment/experiment.h"
 #include "physics/io/file_read.h"
+#include "physics/io/hash.h"
 #include "physics/scene/scene.h"
 
 namespace fs = std::filesystem;
@@ -28,14 +29,6 @@ namespace ss::app {
 using namespace sweep_detail;
 
 namespace {
-
-uint64_t fnv1a(std::string_view s, uint64_t h = 1469598103934665603ull) {
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 std::string hex(uint64_t v, int digits) {
   char buf[17];

@@ -55,6 +55,22 @@ Response fit_response(const Signal& s0, double from_m, double to_m, const Respon
     if (last + 1 < s.size() && (ext.empty() || ext.back() != last)) ext.push_back(last);
   }
   if (!ext.empty() && ext.front() == 0) ext.erase(ext.begin());  // where the kick started from
+  // What the response settles to: the median swing of those that start in the stretch's second
+  // half (all of them, not only the fitted ones); 0 when the signal has no turn there above the
+  // floor. A damped response ends in the noise; a sustained one keeps a swing of its own.
+  {
+    std::vector<double> late;
+    const size_t half = s.size() / 2;
+    for (size_t j = 0; j + 1 < ext.size(); ++j)
+      if (ext[j] >= half) late.push_back(std::fabs(s.v[ext[j + 1]] - s.v[ext[j]]));
+    if (!late.empty()) {
+      std::sort(late.begin(), late.end());
+      const size_t m = late.size();
+      r.late_swing = m % 2 ? late[m / 2] : 0.5 * (late[m / 2 - 1] + late[m / 2]);
+    } else {
+      r.late_swing = 0.0;
+    }
+  }
   if (ext.size() > static_cast<size_t>(o.max_swings) + 1) ext.resize(static_cast<size_t>(o.max_swings) + 1);
   for (size_t k : ext) {
     r.extrema_x_m.push_back(s.x(k));
@@ -150,6 +166,7 @@ nlohmann::json response_json(const Response& r, double l, double unit, const cha
           {"swings", r.swings},
           {"cycles", r.cycles},
           {swing_key, num(r.first_swing * unit)},
+          {std::string(swing_key) == "first_swing_deg" ? "late_swing_deg" : "late_swing_mm", num(r.late_swing * unit)},
           {"reason", r.reason}};
 }
 }  // namespace
@@ -193,6 +210,14 @@ nlohmann::json kick_responses_json(const Signal& theta, const Signal& wake, cons
       cycles += r.swings;
     }
   const double lam = lam_n ? lam_sum / lam_n : kNaN;
+  // the late swing over the first, averaged over the same responses
+  double lf_sum = 0;
+  int lf_n = 0;
+  for (const auto& r : use_kicks ? kicked : start)
+    if (std::isfinite(r.late_swing) && r.first_swing > 0) {
+      lf_sum += r.late_swing / r.first_swing;
+      ++lf_n;
+    }
   return {{"signal", "theta"},
           {"from", use_kicks ? "kicks" : "start"},
           {"growth_per_cycle", num(g.mean)},
@@ -201,6 +226,7 @@ nlohmann::json kick_responses_json(const Signal& theta, const Signal& wake, cons
           {"wavelength_mm", num(lam * 1e3)},
           {"lambda_over_l", num(lam / l)},
           {"cycles", 0.5 * cycles},
+          {"late_over_first", num(lf_n ? lf_sum / lf_n : kNaN)},
           {"kicks", k.at_m.size()},
           {"smoothing_mm", ot.smoothing_m * 1e3},
           {"theta_floor_deg", ot.noise_floor * 180.0 / 3.14159265358979323846},

@@ -38,6 +38,9 @@ struct Response {
   double wavelength_m = kNaN;         // twice the mean spacing of the extrema
   double wavelength_err_m = kNaN;     // twice the standard error of that mean; NaN below 3 spacings
   double first_swing = kNaN;          // the first swing (signal units)
+  // the median swing starting in the stretch's second half, 0 without one: what the response
+  // settles to (the noise for a damped one, its own swing for a sustained one)
+  double late_swing = kNaN;
   std::vector<double> extrema_x_m, extrema_v;  // the extrema that bound the swings fitted
   std::string reason;                 // what was measured, or why not, in words
 };

@@ -167,15 +167,6 @@ void check_values(const World& w, const GrainState& g, const std::vector<double>
 
 }  // namespace
 
-uint64_t fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
 void save_state(const World& w, const std::string& path, const nlohmann::json& header) {
   const GrainState& g = w.grains;
   std::string out(kMagic, 16);

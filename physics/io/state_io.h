@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "physics/io/hash.h"
 #include "physics/laws/history_record.h"  // DiskHistory, put_history, get_history
 
 namespace ss {
@@ -36,8 +37,7 @@ struct StateWriteError : StateFileError {
   using StateFileError::StateFileError;
 };
 
-// FNV-1a 64-bit hash of a byte string (section checksums, bed hashes).
-uint64_t fnv1a(const std::string& bytes);
+// fnv1a (section checksums, bed hashes): physics/io/hash.h
 
 // Writes atomically (path.tmp.<pid>, fsync, rename). Throws StateWriteError (with errno text)
 // on failure; the file at `path`, if any, is then left as it was and no temporary file remains.

@@ -9,10 +9,13 @@ LIST: one run per line, `label key=value key=value ...` (the --set overrides of 
 holds the run's overrides, the headline of summary.json's "kick" (the pitch's growth per cycle
 over the kicks, its standard error, lambda/l), the start's response, the wake's, and the wake
 analysis' periodicity and verdict. Python 3 stdlib only.
+
+--refit: run nothing; refit the kick responses of the list's existing run folders with BIN's
+`analyze --kicks` (a newer analysis on older runs) and write their rows to --csv.
 """
 import argparse, csv, json, os, shlex, subprocess, sys, threading, time
 
-FIELDS = ["label", "sets", "seed", "growth_per_cycle", "growth_err", "n_fitted", "lambda_over_l",
+FIELDS = ["label", "sets", "seed", "growth_per_cycle", "growth_err", "n_fitted", "lambda_over_l", "late_over_first",
           "k1_growth", "k1_bound", "k2_growth", "k2_bound", "start_growth", "start_bound",
           "start_lambda_over_l", "wake_k1_growth", "wake_k2_growth", "wake_start_growth",
           "periodicity", "stable", "a_over_l", "mean_theta_deg", "spatula_contact_fraction",
@@ -38,7 +41,7 @@ def row_of(label, sets, summary, code, binary):
     r.update({f: summary.get(f) for f in ["periodicity", "stable", "a_over_l", "mean_theta_deg",
                                           "spatula_contact_fraction", "mean_heap_grains", "drag_over_mg",
                                           "pressure_Pa", "max_overlap_over_d", "wall_seconds", "seed"]})
-    r.update({f: k.get(f) for f in ["growth_per_cycle", "growth_err", "n_fitted", "lambda_over_l"]})
+    r.update({f: k.get(f) for f in ["growth_per_cycle", "growth_err", "n_fitted", "lambda_over_l", "late_over_first"]})
     kicks = [x for x in k.get("responses", []) if x.get("kind") == "kick"]
     start = [x for x in k.get("responses", []) if x.get("kind") == "start"]
     for name, resp in [("k1", kicks[0] if kicks else None), ("k2", kicks[1] if len(kicks) > 1 else None),
@@ -53,6 +56,35 @@ def row_of(label, sets, summary, code, binary):
     return {f: cell(r.get(f)) for f in FIELDS}
 
 
+def refit(a, runs):
+    """Rows of the list's existing runs, their kick responses refitted by a.bin's analyze --kicks."""
+    rows = []
+    for label, sets in runs:
+        out = os.path.join(a.out_root, label)
+        try:
+            with open(os.path.join(out, "summary.json")) as f:
+                summary = json.load(f)
+        except (OSError, ValueError):
+            continue
+        # runs made before summary.json had it: the scene's signal grid, so that the refit uses the run's own
+        summary.setdefault("signal_every_mm", 0.25)
+        with open(os.path.join(out, "summary.json"), "w") as f:
+            json.dump(summary, f, indent=2)
+        p = subprocess.run([a.bin, "analyze", out, "--kicks", "--json"], capture_output=True, text=True)
+        if p.returncode != 0:
+            print("run_kicks: refit of %s failed: %s" % (label, p.stderr.strip()), file=sys.stderr)
+            continue
+        summary["kick"] = json.loads(p.stdout)
+        rows.append(row_of(label, sets, summary, 0, a.bin + " (refit)"))
+    new = not os.path.exists(a.csv)
+    with open(a.csv, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        if new:
+            w.writeheader()
+        w.writerows(rows)
+    print("run_kicks: refitted %d runs into %s" % (len(rows), a.csv), file=sys.stderr)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("list")
@@ -61,6 +93,7 @@ def main():
     ap.add_argument("--out-root", default="/tmp/stability_runs")
     ap.add_argument("--csv", default="scripts/stability/results.csv")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--refit", action="store_true", help="refit the existing runs' kick responses; run nothing")
     a = ap.parse_args()
     runs = []
     for line in open(a.list):
@@ -68,6 +101,9 @@ def main():
         if line:
             parts = shlex.split(line)
             runs.append((parts[0], parts[1:]))
+    if a.refit:
+        refit(a, runs)
+        return
     done = set()
     if os.path.exists(a.csv):
         with open(a.csv) as f:

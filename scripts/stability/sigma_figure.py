@@ -53,14 +53,15 @@ def main():
                     f.write("%g %g %g\n" % (x + 0.3, mean, se if se == se else 0))
         xt = ", ".join('"%s" %d' % (name, x) for x, (name, *_r) in enumerate(cols))
         gp = f'''
-set terminal pngcairo size 1100,560 font ",11"
+set terminal pngcairo size 1100,600 font ",11"
 set output "{png}"
 set title "{title}"
 set ylabel "growth per cycle {{/Symbol s}} of the pitch after the kicks"
 set xrange [-0.6:{len(cols) - 0.4}]
 set xtics ({xt})
 set grid ytics
-set key bottom right
+set bmargin 7
+set key at screen 0.5,0.04 center horizontal
 set arrow from -0.6,0 to {len(cols) - 0.4},0 nohead lw 1.5 lc rgb "#888888"
 set label "sustained above, damped below" at -0.5,0.08 tc rgb "#666666"
 plot "{fp}" using 1:($3==0 ? $2 : 1/0) with points pt 6 ps 1.4 lc rgb "#333333" title "one bed", \\
