@@ -16,6 +16,7 @@ PKGS=(
   clang libclang-rt-dev  # libFuzzer targets (scripts/fuzz.sh); libclang-rt-dev holds the libFuzzer runtime
   libcpp-httplib-dev  # the HTTP server of `sandslider serve` (app/serve.cpp)
   chromium  # the headless browser of the viewer's end-to-end test (tests/app/test_serve.cpp; skipped without it)
+  munge slurmctld slurmd slurm-client  # the single-node Slurm of scripts/slurm_local.sh (ctest Sweep.SlurmCluster; skipped without it)
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -42,3 +42,9 @@ if(EMERGENT_TESTS)
   gtest_discover_tests(test_emergent DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400 LABELS emergent
                       ENVIRONMENT ${SANDSLIDER_TEST_ENV})
 endif()
+
+# The cluster path for real (scripts/slurm_local.sh): a single-node Slurm on this machine, the
+# sweep's beds.slurm and sweep.slurm submitted with sbatch, one task cancelled and resubmitted,
+# collect against a local sweep. Skipped (exit 77) without the slurm packages or root.
+add_test(NAME Sweep.SlurmCluster COMMAND ${CMAKE_SOURCE_DIR}/scripts/slurm_local.sh $<TARGET_FILE:sandslider>)
+set_tests_properties(Sweep.SlurmCluster PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "${SANDSLIDER_TEST_ENV}")
