@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets of the three readers of user files (scene parser, state reader
-# for beds and checkpoints, recording reader; tests/fuzz/) with clang, ASan and UBSan in
-# build-fuzz/, and fuzzes each for SECONDS (default 25). New inputs go to build-fuzz/corpus/<t>/,
+# Builds the libFuzzer targets (tests/fuzz/) with clang, ASan and UBSan in build-fuzz/: the three
+# readers of user files (scene parser, state reader for beds and checkpoints, recording reader),
+# the world build and deposit of an accepted scene (world), the sweep TOML reader (sweep) and
+# render's value parsers --frames, --camera and --size (options); and fuzzes each for SECONDS (default 25). New inputs go to build-fuzz/corpus/<t>/,
 # a crash to build-fuzz/crash-<t>-*: make it a regression test by copying it into
 # tests/fuzz/regressions/<t>/ (test_fuzz_regressions runs those in the ordinary suite).
 # Without clang the step is skipped with a message (scripts/install-deps.sh installs clang).
@@ -18,7 +19,7 @@ cd "$(dirname "$0")/.."
 SECS=${1:-25}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(scene state recording)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(scene state recording world sweep options)
 if ! command -v clang++ >/dev/null 2>&1 || ! command -v clang >/dev/null 2>&1; then
   echo "fuzz: clang/clang++ not found: skipping the fuzzing step (scripts/install-deps.sh installs clang)" >&2
   exit 0
