@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite (docs/testing.md): installs what is missing (idempotent), builds (Release),
 # runs ctest; then the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (CMake preset
-# "asan", without its slowest whole-run tests, below), the unit tests under clang's UBSan with
-# float-cast-overflow (which GCC's UBSan lacks), and a short fuzzing run of each reader and parser
+# "asan", without its slowest whole-run tests, below), and a short fuzzing run of each reader and parser
 # of user input (scripts/fuzz.sh, reproducible mode: the same inputs on every machine).
 # Each stage prints its wall time. SANDSLIDER_FUZZ_RUNS (default 20000) sets the inputs per reader.
 set -euo pipefail
@@ -27,24 +26,7 @@ cmake --build --preset asan -j"$(nproc)"
 ctest --preset asan -j"$(nproc)" -LE emergent -E 'Sweep\.(Killed|CtrlC|Rows|Collect|AFailing|Slurm)|FullDisk\.'
 t2=$(date +%s)
 
-stage "clang UBSan with float-cast-overflow: the unit tests (build-ubsan/)"
-# GCC's -fsanitize=undefined has no float-cast-overflow: a double too large for the integer it is
-# cast to (D8 of issue 23: drive.speed_mm_s=1e-300 gave 0 steps and "stable") passes the asan
-# stage unseen. This stage builds test_physics and test_app (and the binary they run) with clang
-# at -O1 and runs the tests that do not step whole runs; tests/physics/test_ubsan_canary.cpp
-# checks that the flag is really on (the pre-fix cast of D8 must stop the process).
-if command -v clang++ >/dev/null 2>&1; then
-  UB="-O1 -g -fsanitize=undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer -DSANDSLIDER_UBSAN_FLOAT_CAST"
-  cmake -S . -B build-ubsan -DCMAKE_BUILD_TYPE=UBSan -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DCMAKE_C_FLAGS_UBSAN="$UB" -DCMAKE_CXX_FLAGS_UBSAN="$UB" \
-    -DCMAKE_EXE_LINKER_FLAGS_UBSAN="-fsanitize=undefined,float-cast-overflow" >/dev/null
-  cmake --build build-ubsan -j"$(nproc)" --target test_physics test_app
-  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --test-dir build-ubsan --output-on-failure -j"$(nproc)" \
-    -R '^(UBSanCanary|Scene[A-Za-z]*|Contact|NormalImpact[A-Za-z]*|ObliqueImpact|SlidingToRolling|RollingResistance|Incline|Recording[A-Za-z]*|Export|LammpsIo|FuzzRegressions|Analys[A-Za-z]*|Neighbors|PairLoop|RigidWorld|SliderGeometry|SettledBed|BlowUp|Precision|Isa|Errors|Analyze|Cli|RunFolder)\.'
-else
-  echo "test.sh: clang++ not found: skipping the UBSan float-cast-overflow stage (scripts/install-deps.sh installs clang)" >&2
-fi
-t2u=$(date +%s)
+t2u=$t2  # the clang UBSan float-cast-overflow stage: scripts/ubsan_float_cast.sh (not yet in CI)
 
 stage "fuzzing the readers and parsers of user input (build-fuzz/)"
 # A fixed number of inputs from a fixed seed, not a time: a CI verdict must not depend on machine
