@@ -2,6 +2,8 @@
 
 #include <box2d/box2d.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -76,6 +78,7 @@ Slider::Slider(const Scene& s, const ContactParams& contact) {
   mode_ = sp.mode;
   skin_ = 0.1 * s.grains.diameter_m;
   law_ = make_contact_law(contact, sp.friction);
+  friction_ = sp.friction;
   predict_ = contact.dashpot_velocity == DashpotVelocity::Predicted;
 
   // Mass data from Box2D: the disks as circle fixtures of equal density, in units of d (Box2D is
@@ -144,6 +147,106 @@ void Slider::disk_velocity(size_t k, double& vx_out, double& vy_out) const {
   vx_out = vx - omega * oy;
   vy_out = vy + omega * ox;
 }
+
+ToolDisk Slider::disk(size_t k) const {
+  ToolDisk d;
+  d.x_m = dwx_[k];
+  d.y_m = dwy_[k];
+  d.r_m = disks_[k].r;
+  disk_velocity(k, d.vx_m_s, d.vy_m_s);
+  d.omega_rad_s = omega;
+  d.fx_N = disk_fx[k];
+  d.fy_N = disk_fy[k];
+  return d;
+}
+
+double Slider::kinetic_energy_J() const {
+  return 0.5 * mass_ * (vx * vx + vy * vy) + 0.5 * inertia_ * omega * omega;
+}
+
+double Slider::potential_energy_J(double g) const {
+  const double ycom = y + std::sin(theta) * com_bx_;
+  return mass_ * g * ycom;
+}
+
+namespace {
+// W_drive = sum of F_pull dx_push (trapezoid; the spring force is horizontal); W_imposed: mode
+// fixed, the force that holds the height (m g - the grains' vertical force) times dy, and kicks,
+// the downward force on the spatula tip, -F dy_tip (physics/analysis/energy.h).
+class SliderWorkMeter final : public ToolWorkMeter {
+ public:
+  explicit SliderWorkMeter(const Slider& s) : s_(s) {}
+  void begin(const World&) override {
+    last_pull_ = s_.pull_force_N;
+    last_push_x_ = s_.push_x();
+    last_y_ = s_.y;
+    last_fy_ = s_.grain_fy;
+    last_kick_ = s_.kick_force_N();
+    double tx;
+    s_.body_to_world(s_.kick_bx(), s_.kick_by(), tx, last_tip_y_);
+  }
+  void after_step(const World& w) override {
+    const double px = s_.push_x();
+    drive_J_ += 0.5 * (last_pull_ + s_.pull_force_N) * (px - last_push_x_);
+    last_pull_ = s_.pull_force_N;
+    last_push_x_ = px;
+    if (s_.mode() == SliderMode::Fixed) {
+      // the force that holds the height (it keeps the vertical acceleration zero) works as the
+      // slider is lowered: F = m g - F_grains,y
+      imposed_J_ += (s_.mass() * w.gravity() - 0.5 * (last_fy_ + s_.grain_fy)) * (s_.y - last_y_);
+    }
+    last_y_ = s_.y;
+    last_fy_ = s_.grain_fy;
+    // a kick (kick.*): the downward force on the spatula tip works as the tip moves
+    double tx, ty;
+    s_.body_to_world(s_.kick_bx(), s_.kick_by(), tx, ty);
+    const double fk = s_.kick_force_N();
+    if (fk > 0 || last_kick_ > 0) imposed_J_ -= 0.5 * (last_kick_ + fk) * (ty - last_tip_y_);
+    last_kick_ = fk;
+    last_tip_y_ = ty;
+  }
+  void save(nlohmann::json& j) const override {
+    ToolWorkMeter::save(j);
+    j["last_pull"] = last_pull_;
+    j["last_push_x"] = last_push_x_;
+    j["last_y"] = last_y_;
+    j["last_fy"] = last_fy_;
+    j["last_kick"] = last_kick_;
+    j["last_tip_y"] = last_tip_y_;
+  }
+  void load(const nlohmann::json& j) override {
+    ToolWorkMeter::load(j);
+    last_pull_ = j.at("last_pull");
+    last_push_x_ = j.at("last_push_x");
+    last_y_ = j.at("last_y");
+    last_fy_ = j.at("last_fy");
+    last_kick_ = j.value("last_kick", 0.0);  // checkpoints from before kicks existed
+    last_tip_y_ = j.value("last_tip_y", 0.0);
+  }
+
+ private:
+  const Slider& s_;
+  double last_pull_ = 0, last_push_x_ = 0, last_y_ = 0, last_fy_ = 0;
+  double last_kick_ = 0, last_tip_y_ = 0;  // kicks: the force and the spatula tip's height last step
+};
+}  // namespace
+
+std::vector<std::string> Slider::probe_names() const {
+  return {"pull_force_N", "drive_x_m", "vx_m_s", "touching_bottom", "touching_front", "touching_rear",
+          "rear_corner_touching"};
+}
+
+std::vector<double> Slider::probe_values(const World&) const {
+  return {pull_force_N,
+          virtual_x() - drive_x0,
+          vx,
+          double(touching_bottom),
+          double(touching_front),
+          double(touching_rear),
+          rear_corner_touching ? 1.0 : 0.0};
+}
+
+std::unique_ptr<ToolWorkMeter> Slider::make_work_meter() const { return std::make_unique<SliderWorkMeter>(*this); }
 
 void Slider::update_disks() {
   const double c = std::cos(theta), s = std::sin(theta);

@@ -51,6 +51,19 @@ class Slider final : public Tool {
   void on_rebuild(World& w) override;
   void save(std::string& out) const override;
   void load(const std::string& in, size_t grains) override;
+  std::string kind() const override { return "slider"; }
+  ToolPose pose() const override { return {x, y, theta, vx, vy, omega}; }
+  size_t disk_count() const override { return disks_.size(); }
+  ToolDisk disk(size_t k) const override;
+  double grain_friction() const override { return friction_; }
+  double kinetic_energy_J() const override;
+  double potential_energy_J(double gravity_m_s2) const override;
+  // the drive spring's work, and the imposed height's (mode fixed) and the kicks'
+  std::unique_ptr<ToolWorkMeter> make_work_meter() const override;
+  // pull_force_N, drive_x_m, vx_m_s and the touching disks per part (the slider's own columns of
+  // signals.csv; the experiment adds those relative to the bed)
+  std::vector<std::string> probe_names() const override;
+  std::vector<double> probe_values(const World& w) const override;
 
   // --- state (double) ---
   double x = 0, y = 0, theta = 0;      // plate middle and pitch
@@ -83,20 +96,14 @@ class Slider final : public Tool {
   double fixed_y() const { return fixed_y_; }
 
   // touching slider-grain pairs of the last force evaluation (for snapshots)
-  struct Contact {
-    uint32_t disk, grain;
-    double fn, ft, nx, ny;  // normal from the disk to the grain
-  };
-  const std::vector<Contact>& contacts() const { return contacts_; }
+  using Contact = ToolContact;
+  const std::vector<Contact>& contacts() const override { return contacts_; }
   // false after loading a state saved before checkpoints held the contact list (it comes back
   // with the next force evaluation); true otherwise
-  bool contacts_known() const { return contacts_known_; }
+  bool contacts_known() const override { return contacts_known_; }
   // slider-grain candidate pairs with their contact histories (energy accounts, tests)
-  struct Pair {
-    uint32_t disk, grain;
-    PairHistory h;
-  };
-  const std::vector<Pair>& pairs() const { return pairs_; }
+  using Pair = ToolPair;
+  const std::vector<Pair>& pairs() const override { return pairs_; }
   // velocity of the centre of disk k [m/s]
   void disk_velocity(size_t k, double& vx_out, double& vy_out) const;
 
@@ -127,7 +134,7 @@ class Slider final : public Tool {
   double mass_ = 0, inertia_ = 0, com_bx_ = 0, length_ = 0;
   double push_bx_ = 0, push_by_ = 0, spring_k_ = 0, gravity_ = 9.81;
   SliderMode mode_ = SliderMode::Free;
-  double fixed_y_ = 0;
+  double fixed_y_ = 0, friction_ = 0;
   // kicks: drive times [t, t + kick_duration_) in which kick_force_ pushes down at (kick_bx_, kick_by_)
   std::vector<double> kick_t_;
   double kick_duration_ = 0, kick_force_ = 0, kick_bx_ = 0, kick_by_ = 0;
