@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "physics/laws/cundall_strack.h"
-#include "physics/tools/slider.h"
+#include "physics/tools/tool.h"
 #include "physics/engine/world.h"
 
 namespace ss {
@@ -61,7 +61,7 @@ ContactTerms contact_terms(double dx, double dy, double radi, double radj, doubl
 
 // Visits every touching contact: f(terms).
 template <class F>
-void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&& f) {
+void for_each_contact(const World& w, const Tool* tool, bool all_grain_pairs, F&& f) {
   const GrainState& g = w.grains;
   const Scene& sc = w.scene();
   const double kn = sc.contact.kn_N_per_m, kt = sc.contact.kt_over_kn * kn, mu = sc.contact.friction;
@@ -93,18 +93,17 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
       }
     }
   }
-  if (sl) {
-    const double mus = sc.slider.friction;
-    for (const auto& p : sl->pairs()) {
+  if (tool) {
+    const double mus = tool->grain_friction();
+    for (const auto& p : tool->pairs()) {
       if (!p.h.touching) continue;
-      double dxw, dyw, vdx, vdy;
-      sl->disk_position(p.disk, dxw, dyw);
+      const ToolDisk dk = tool->disk(p.disk);
       const uint32_t i = p.grain;
-      const double rk = sl->disks()[p.disk].r;
-      const double dx = g.x[i] - dxw, dy = g.y[i] - dyw;
+      const double rk = dk.r_m;
+      const double dx = g.x[i] - dk.x_m, dy = g.y[i] - dk.y_m;
       if (dx * dx + dy * dy >= (g.r[i] + rk) * (g.r[i] + rk)) continue;
-      sl->disk_velocity(p.disk, vdx, vdy);
-      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h, kn, kt, mus, mur));
+      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - dk.vx_m_s, g.vy[i] - dk.vy_m_s, g.w[i], dk.omega_rad_s, p.h, kn,
+                      kt, mus, mur));
     }
   }
 }
@@ -116,7 +115,7 @@ double grain_ke(const GrainState& g, uint32_t i) {
 
 }  // namespace
 
-EnergyState energy_state(const World& w, const Slider* s) {
+EnergyState energy_state(const World& w, const Tool* s) {
   EnergyState e;
   const GrainState& g = w.grains;
   for (size_t i = 0; i < g.size(); ++i) {
@@ -125,9 +124,8 @@ EnergyState energy_state(const World& w, const Slider* s) {
     e.potential_J += g.m[i] * w.gravity() * g.y[i];
   }
   if (s) {
-    e.kinetic_J += 0.5 * s->mass() * (s->vx * s->vx + s->vy * s->vy) + 0.5 * s->inertia() * s->omega * s->omega;
-    const double ycom = s->y + std::sin(s->theta) * s->com_bx();
-    e.potential_J += s->mass() * w.gravity() * ycom;
+    e.kinetic_J += s->kinetic_energy_J();
+    e.potential_J += s->potential_energy_J(w.gravity());
   }
   for_each_contact(w, s, true, [&](const ContactTerms& t) {
     e.elastic_J += t.elastic;
@@ -136,7 +134,7 @@ EnergyState energy_state(const World& w, const Slider* s) {
   return e;
 }
 
-double dissipation_power(const World& w, const Slider* s) {
+double dissipation_power(const World& w, const Tool* s) {
   double p = 0;
   for_each_contact(w, s, false, [&](const ContactTerms& t) { p += t.power; });
   return p;
@@ -158,49 +156,21 @@ void EnergyAccount::note_freeze_zone(const World& w) {
   }
 }
 
-void EnergyAccount::begin(const World& w, const Slider* s) {
+void EnergyAccount::begin(const World& w, const Tool* s) {
   start_ = energy_state(w, s);
-  drive_work_ = dissipated_ = window_loss_ = 0;
+  dissipated_ = window_loss_ = 0;
   tally_ = w.scene().contact.law == "cundall_strack";
   last_power_ = tally_ ? dissipation_power(w, s) : 0.0;
-  last_pull_ = s ? s->pull_force_N : 0.0;
-  last_push_x_ = s ? s->push_x() : 0.0;
-  imposed_work_ = 0;
-  last_y_ = s ? s->y : 0.0;
-  last_fy_ = s ? s->grain_fy : 0.0;
-  last_kick_ = s ? s->kick_force_N() : 0.0;
-  last_tip_y_ = 0.0;
-  if (s) {
-    double tx;
-    s->body_to_world(s->kick_bx(), s->kick_by(), tx, last_tip_y_);
-  }
+  work_ = s ? s->make_work_meter() : std::make_unique<ToolWorkMeter>();
+  work_->begin(w);
   steps_ = 0;
   last_builds_ = w.neighbors.builds;
   note_freeze_zone(w);
 }
 
-void EnergyAccount::after_step(const World& w, const Slider* s) {
+void EnergyAccount::after_step(const World& w, const Tool* s) {
   const double dt = w.dt();
-  if (s) {
-    const double px = s->push_x();
-    drive_work_ += 0.5 * (last_pull_ + s->pull_force_N) * (px - last_push_x_);
-    last_pull_ = s->pull_force_N;
-    last_push_x_ = px;
-    if (s->mode() == SliderMode::Fixed) {
-      // the force that holds the height (it keeps the vertical acceleration zero) works as the
-      // slider is lowered: F = m g - F_grains,y
-      imposed_work_ += (s->mass() * w.gravity() - 0.5 * (last_fy_ + s->grain_fy)) * (s->y - last_y_);
-    }
-    last_y_ = s->y;
-    last_fy_ = s->grain_fy;
-    // a kick (kick.*): the downward force on the spatula tip works as the tip moves
-    double tx, ty;
-    s->body_to_world(s->kick_bx(), s->kick_by(), tx, ty);
-    const double fk = s->kick_force_N();
-    if (fk > 0 || last_kick_ > 0) imposed_work_ -= 0.5 * (last_kick_ + fk) * (ty - last_tip_y_);
-    last_kick_ = fk;
-    last_tip_y_ = ty;
-  }
+  if (s && work_) work_->after_step(w);
   if (tally_) {
     const double p = dissipation_power(w, s);
     dissipated_ += 0.5 * (last_power_ + p) * dt;
@@ -216,11 +186,11 @@ void EnergyAccount::after_step(const World& w, const Slider* s) {
   ++steps_;
 }
 
-EnergyReport EnergyAccount::report(const World& w, const Slider* s) const {
+EnergyReport EnergyAccount::report(const World& w, const Tool* s) const {
   const EnergyState now = energy_state(w, s);
   EnergyReport r;
-  r.drive_work_J = drive_work_;
-  r.imposed_work_J = imposed_work_;
+  r.drive_work_J = work_ ? work_->drive_work_J() : 0.0;
+  r.imposed_work_J = work_ ? work_->imposed_work_J() : 0.0;
   r.gravity_work_J = -(now.potential_J - start_.potential_J);
   r.delta_kinetic_J = now.kinetic_J - start_.kinetic_J;
   r.delta_elastic_J = now.elastic_J - start_.elastic_J;
@@ -254,39 +224,31 @@ nlohmann::json EnergyReport::to_json() const {
 }
 
 nlohmann::json EnergyAccount::save() const {
-  return {{"start", {start_.kinetic_J, start_.potential_J, start_.elastic_J, start_.elastic_t_J}},
-          {"drive_work", drive_work_},
+  nlohmann::json j = {{"start", {start_.kinetic_J, start_.potential_J, start_.elastic_J, start_.elastic_t_J}},
           {"dissipated", dissipated_},
           {"window_loss", window_loss_},
           {"last_power", last_power_},
-          {"last_pull", last_pull_},
-          {"last_push_x", last_push_x_},
-          {"imposed_work", imposed_work_},
-          {"last_y", last_y_},
-          {"last_fy", last_fy_},
-          {"last_kick", last_kick_},
-          {"last_tip_y", last_tip_y_},
           {"steps", steps_},
           {"last_builds", last_builds_},
           {"tally", tally_},
           {"edge_grains", edge_grains_},
           {"edge_ke", edge_ke_}};
+  // the works and the meter's last readings (keys "drive_work", "imposed_work" and the meter's own)
+  if (work_)
+    work_->save(j);
+  else
+    ToolWorkMeter().save(j);
+  return j;
 }
 
-void EnergyAccount::load(const nlohmann::json& j) {
+void EnergyAccount::load(const nlohmann::json& j, const Tool* t) {
   const auto& st = j.at("start");
   start_ = EnergyState{st.at(0), st.at(1), st.at(2), st.at(3)};
-  drive_work_ = j.at("drive_work");
   dissipated_ = j.at("dissipated");
   window_loss_ = j.at("window_loss");
   last_power_ = j.at("last_power");
-  last_pull_ = j.at("last_pull");
-  last_push_x_ = j.at("last_push_x");
-  imposed_work_ = j.at("imposed_work");
-  last_y_ = j.at("last_y");
-  last_fy_ = j.at("last_fy");
-  last_kick_ = j.value("last_kick", 0.0);  // checkpoints from before kicks existed
-  last_tip_y_ = j.value("last_tip_y", 0.0);
+  work_ = t ? t->make_work_meter() : std::make_unique<ToolWorkMeter>();
+  work_->load(j);
   steps_ = j.at("steps");
   last_builds_ = j.at("last_builds");
   tally_ = j.at("tally");

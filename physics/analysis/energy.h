@@ -3,15 +3,16 @@
 //
 //   W_drive (+ W_imposed) + W_gravity = dE_kinetic + dE_elastic + D_contacts + L_window
 //
-//   W_drive    work of the drive spring on the slider, sum over steps of F_pull * dx_push
-//              (trapezoid; the spring force is horizontal, dx_push is its application point's)
-//   W_imposed  slider.mode = fixed: work of the force that holds the slider's height while
-//              it is lowered to slider.fixed_depth_mm (m g - the grains' vertical force, times dy);
-//              kicks (kick.*): work of the downward force on the spatula tip (-F dy_tip)
-//   W_gravity  -(change of m g y) over the mobile grains and the slider's centre of mass
-//   E_kinetic  translation + rotation of the mobile grains and of the slider
+//   W_drive    work of the tool's drive, from its ToolWorkMeter (physics/tools/tool.h); the
+//              slider's: the drive spring, sum over steps of F_pull * dx_push (trapezoid)
+//   W_imposed  work of a force the tool imposes, from the same meter; the slider's: mode fixed,
+//              the force that holds its height while it is lowered to slider.fixed_depth_mm
+//              (m g - the grains' vertical force, times dy), and kicks (kick.*), the downward
+//              force on the spatula tip (-F dy_tip)
+//   W_gravity  -(change of m g y) over the mobile grains and the tool (Tool::potential_energy_J)
+//   E_kinetic  translation + rotation of the mobile grains and of the tool (Tool::kinetic_energy_J)
 //   E_elastic  1/2 k_N overlap^2 + 1/2 k_T |s|^2 of every touching contact (grain pairs in the
-//              neighbour list and those set aside, side walls, slider disks)
+//              neighbour list and those set aside, side walls, the tool's disks)
 //   D_contacts energy dissipated by the contacts: the normal dashpot's eta_n v_n^2 and the
 //              tangential force's -F_t . v_t (F_t spring + dashpot, capped on the Coulomb cone; v_t
 //              the slip velocity at the contact), integrated per step (trapezoid, from the step-end
@@ -34,13 +35,15 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <vector>
 
 namespace ss {
 
 class World;
-class Slider;
+class Tool;
+class ToolWorkMeter;
 
 struct EnergyState {
   double kinetic_J = 0, potential_J = 0, elastic_J = 0;
@@ -48,10 +51,10 @@ struct EnergyState {
   double total() const { return kinetic_J + potential_J + elastic_J; }
 };
 
-// The state energies of the mobile grains, the slider (may be null) and every touching contact.
-EnergyState energy_state(const World& w, const Slider* s);
+// The state energies of the mobile grains, the tool (may be null) and every touching contact.
+EnergyState energy_state(const World& w, const Tool* t);
 // eta_n v_n^2 - F_t . v_t summed over the touching contacts in the present state [W] (see above).
-double dissipation_power(const World& w, const Slider* s);
+double dissipation_power(const World& w, const Tool* t);
 
 struct EnergyReport {
   double drive_work_J = 0, gravity_work_J = 0;
@@ -71,23 +74,24 @@ struct EnergyReport {
 class EnergyAccount {
  public:
   // Takes the state at the start (call after World::init()).
-  void begin(const World& w, const Slider* s);
+  void begin(const World& w, const Tool* t);
   // Once after every World::step().
-  void after_step(const World& w, const Slider* s);
+  void after_step(const World& w, const Tool* t);
   // The balance from the start to the present state.
-  EnergyReport report(const World& w, const Slider* s) const;
+  EnergyReport report(const World& w, const Tool* t) const;
 
-  // The accumulators, for checkpoints (a resumed run reports the balance of the whole run).
+  // The accumulators, for checkpoints (a resumed run reports the balance of the whole run); the
+  // tool's meter is made by t (null: no tool).
   nlohmann::json save() const;
-  void load(const nlohmann::json& j);
+  void load(const nlohmann::json& j, const Tool* t);
 
  private:
   void note_freeze_zone(const World& w);
 
   EnergyState start_;
-  double drive_work_ = 0, dissipated_ = 0, window_loss_ = 0, imposed_work_ = 0;
-  double last_power_ = 0, last_pull_ = 0, last_push_x_ = 0, last_y_ = 0, last_fy_ = 0;
-  double last_kick_ = 0, last_tip_y_ = 0;  // kicks: the force and the spatula tip's height last step
+  double dissipated_ = 0, window_loss_ = 0;
+  double last_power_ = 0;
+  std::shared_ptr<ToolWorkMeter> work_;  // the tool's (a base meter when there is none)
   uint64_t steps_ = 0, last_builds_ = 0;
   bool tally_ = true;
   // active grains near the window's edges and their kinetic energy, from the last step: those a

@@ -514,7 +514,7 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
     for (const auto& r : e.at("signals")) ex->loop_.signals.push_back(row_from_json(r));
     if (s.run.energy_balance && e.contains("energy")) {
       ex->energy_ = std::make_unique<EnergyAccount>();
-      ex->energy_->load(e.at("energy"));
+      ex->energy_->load(e.at("energy"), ex->slider_);
     }
   } catch (const nlohmann::json::exception& err) {
     throw StateFileError(path + ": checkpoint header incomplete: " + err.what());
