@@ -4,13 +4,13 @@
 
 #include <cmath>
 
-#include "physics/tools/slider.h"
+#include "physics/tools/tool.h"
 #include "physics/engine/world.h"
 
 namespace ss {
 
 namespace {
-// user data: grain index + 1 for grains, -(k + 1) for slider disk k
+// user data: grain index + 1 for grains, -(k + 1) for the tool's disk k
 inline uintptr_t encode(long v) { return static_cast<uintptr_t>(v); }
 inline long decode(uintptr_t v) { return static_cast<long>(v); }
 }  // namespace
@@ -27,7 +27,7 @@ size_t RigidWorld::mirrored_grains() const {
   return n;
 }
 
-void RigidWorld::sync(const World& w, const Slider* slider, double xlo, double xhi) {
+void RigidWorld::sync(const World& w, const Tool* tool, double xlo, double xhi) {
   const GrainState& g = w.grains;
   const bool all = xlo > xhi;
   if (grain_body_.size() < g.size()) grain_body_.resize(g.size(), nullptr);
@@ -51,37 +51,41 @@ void RigidWorld::sync(const World& w, const Slider* slider, double xlo, double x
       b->SetTransform(p, 0.0f);
     }
   }
-  if (slider) {
-    if (!slider_body_ || slider_disks_ != slider->disks().size()) {
-      if (slider_body_) world_->DestroyBody(slider_body_);
+  if (tool) {
+    const ToolPose pose = tool->pose();
+    if (!tool_body_ || tool_disks_ != tool->disk_count()) {
+      if (tool_body_) world_->DestroyBody(tool_body_);
       b2BodyDef bd;
       bd.type = b2_kinematicBody;
-      slider_body_ = world_->CreateBody(&bd);
-      const auto& disks = slider->disks();
-      for (size_t k = 0; k < disks.size(); ++k) {
-        b2CircleShape c;
-        c.m_p.Set(static_cast<float>(disks[k].bx / unit_), static_cast<float>(disks[k].by / unit_));
-        c.m_radius = static_cast<float>(disks[k].r / unit_);
+      tool_body_ = world_->CreateBody(&bd);
+      // the disks in the tool's frame (a rigid tool: fixed in it), from their world positions
+      const double c = std::cos(pose.theta_rad), sn = std::sin(pose.theta_rad);
+      for (size_t k = 0; k < tool->disk_count(); ++k) {
+        const ToolDisk d = tool->disk(k);
+        const double wx = d.x_m - pose.x_m, wy = d.y_m - pose.y_m;
+        b2CircleShape sh;
+        sh.m_p.Set(static_cast<float>((c * wx + sn * wy) / unit_), static_cast<float>((-sn * wx + c * wy) / unit_));
+        sh.m_radius = static_cast<float>(d.r_m / unit_);
         b2FixtureDef fd;
-        fd.shape = &c;
+        fd.shape = &sh;
         fd.userData.pointer = encode(-static_cast<long>(k) - 1);
-        slider_body_->CreateFixture(&fd);
+        tool_body_->CreateFixture(&fd);
       }
-      slider_disks_ = disks.size();
+      tool_disks_ = tool->disk_count();
     }
-    slider_body_->SetTransform(b2Vec2(static_cast<float>(slider->x / unit_), static_cast<float>(slider->y / unit_)),
-                               static_cast<float>(slider->theta));
+    tool_body_->SetTransform(b2Vec2(static_cast<float>(pose.x_m / unit_), static_cast<float>(pose.y_m / unit_)),
+                               static_cast<float>(pose.theta_rad));
   }
 }
 
-RigidWorld::Hit RigidWorld::ray_down(double x_m, double y_from_m, double y_to_m, bool include_slider) const {
+RigidWorld::Hit RigidWorld::ray_down(double x_m, double y_from_m, double y_to_m, bool include_tool) const {
   struct Cb : b2RayCastCallback {
-    bool slider = false;
+    bool tool = false;
     float best = 2.0f;
     long id = 0;
     float ReportFixture(b2Fixture* f, const b2Vec2&, const b2Vec2&, float fraction) override {
       const long v = decode(f->GetUserData().pointer);
-      if (v < 0 && !slider) return -1.0f;  // ignore, continue
+      if (v < 0 && !tool) return -1.0f;  // ignore, continue
       if (fraction < best) {
         best = fraction;
         id = v;
@@ -89,7 +93,7 @@ RigidWorld::Hit RigidWorld::ray_down(double x_m, double y_from_m, double y_to_m,
       return fraction;  // clip the ray to the closest hit so far
     }
   } cb;
-  cb.slider = include_slider;
+  cb.tool = include_tool;
   const b2Vec2 p1(static_cast<float>(x_m / unit_), static_cast<float>(y_from_m / unit_));
   const b2Vec2 p2(static_cast<float>(x_m / unit_), static_cast<float>(y_to_m / unit_));
   world_->RayCast(&cb, p1, p2);

@@ -1,5 +1,5 @@
 // The Box2D side of the world, for scene queries (picking, ray casts): a b2World that mirrors the
-// floor grains, the mobile grains of a range of x, and the slider's disks as circle fixtures.
+// floor grains, the mobile grains of a range of x, and the tool's disks as circle fixtures.
 // Nothing is ever stepped in it — the dynamics are ours, in double (docs/design.md) — so it is
 // synchronised on demand, before a query.
 //
@@ -17,7 +17,7 @@ class b2Body;
 namespace ss {
 
 class World;
-class Slider;
+class Tool;
 
 class RigidWorld {
  public:
@@ -26,18 +26,18 @@ class RigidWorld {
   RigidWorld(const RigidWorld&) = delete;
   RigidWorld& operator=(const RigidWorld&) = delete;
 
-  // Mirrors every grain with x in [xlo, xhi] (all when xlo > xhi) and the slider (if any).
-  void sync(const World& w, const Slider* slider, double xlo_m = 1.0, double xhi_m = 0.0);
+  // Mirrors every grain with x in [xlo, xhi] (all when xlo > xhi) and the tool (if any).
+  void sync(const World& w, const Tool* tool, double xlo_m = 1.0, double xhi_m = 0.0);
 
   struct Hit {
     bool hit = false;
-    int grain = -1;       // grain index, or -1 - k for slider disk k
+    int grain = -1;       // grain index, or -1 - k for the tool's disk k
     double y_m = 0.0;     // height of the hit point
   };
   // A vertical ray from (x, y_from) down to y_to; the first grain (or floor grain) it meets.
-  // Slider disks are ignored unless include_slider.
-  Hit ray_down(double x_m, double y_from_m, double y_to_m, bool include_slider = false) const;
-  // The grain (or slider disk, as -1 - k) whose disk contains the point; -1 - 1e9 style "none" is
+  // The tool's disks are ignored unless include_tool.
+  Hit ray_down(double x_m, double y_from_m, double y_to_m, bool include_tool = false) const;
+  // The grain (or the tool's disk, as -1 - k) whose disk contains the point; -1 - 1e9 style "none" is
   // reported as hit = false.
   Hit pick(double x_m, double y_m) const;
 
@@ -48,8 +48,8 @@ class RigidWorld {
   double unit_;
   std::unique_ptr<b2World> world_;
   std::vector<b2Body*> grain_body_;
-  b2Body* slider_body_ = nullptr;
-  size_t slider_disks_ = 0;
+  b2Body* tool_body_ = nullptr;
+  size_t tool_disks_ = 0;
 };
 
 }  // namespace ss
