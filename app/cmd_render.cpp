@@ -101,7 +101,7 @@ Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std
     }
     const double x = rec.info(k).travel_x_m;
     if (std::isnan(y0)) {
-      y0 = f.slider_y_m;
+      y0 = f.tool_y_m;
       y0_from = std::fabs(x) < 1e-9 ? "frame at x = 0" : "";
       if (y0_from.empty())
         std::cerr << "sandslider render: warning: the recording has no frame at x = 0 and no summary.json is beside "

@@ -40,8 +40,8 @@ Pick pick_at(const FrameSnapshot& f, double px, double py) {
     if (d <= f.r_m[i] && d < bd) bd = d, best = int(i) + 1;
     if (d - f.r_m[i] < nd) nd = d - f.r_m[i], p.nearest = int(i) + 1;
   }
-  for (size_t k = 0; k < f.slider_disks.size(); ++k) {
-    const auto& s = f.slider_disks[k];
+  for (size_t k = 0; k < f.tool_disks.size(); ++k) {
+    const auto& s = f.tool_disks[k];
     const double d = std::hypot(s.x_m - px, s.y_m - py);
     if (d <= s.r_m && d < bd) bd = d, best = -1 - int(k);
     if (d - s.r_m < nd) nd = d - s.r_m, p.nearest = -1 - int(k);

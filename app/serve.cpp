@@ -273,7 +273,7 @@ class LiveRun {
       set_state("failed", e.what());
       return;
     }
-    ex->set_frame_callback(frames->every_m(), [&](const World& w, const Slider& s, double x, double due) {
+    ex->set_frame_callback(frames->every_m(), [&](const World& w, const Tool& s, double x, double due) {
       frames->frame(w, s, x, due);
       x_mm_ = x * 1e3;
       src_.refresh();
@@ -601,15 +601,15 @@ class Viewer {
       j["omega_rad_s"] = f.omega_rad_s[i];
       j["weight_N"] = grain_weight_N(scene_.grains.density_kg_m3, scene_.grains.diameter_m, f.r_m[i]);
     } else {
-      const auto& d = f.slider_disks[p.index];
+      const auto& d = f.tool_disks[p.index];
       j["kind"] = "slider_disk";
       j["index"] = p.index;
       j["d_mm"] = 2 * d.r_m * 1e3;
       j["x_mm"] = d.x_m * 1e3;
       j["y_mm"] = d.y_m * 1e3;
-      j["vx_mm_s"] = f.slider_vx_m_s * 1e3;
-      j["vy_mm_s"] = f.slider_vy_m_s * 1e3;
-      j["omega_rad_s"] = f.slider_omega_rad_s;
+      j["vx_mm_s"] = f.tool_vx_m_s * 1e3;
+      j["vy_mm_s"] = f.tool_vy_m_s * 1e3;
+      j["omega_rad_s"] = f.tool_omega_rad_s;
       j["disk_force_N"] = {d.fx_N, d.fy_N};
     }
     json cs = json::array();
@@ -635,7 +635,7 @@ class Viewer {
       } catch (const RecordingError&) {
         break;
       }
-      if (std::isnan(y0_m_)) y0_m_ = live_ && std::isfinite(live_->y0_m()) ? live_->y0_m() : f.slider_y_m;
+      if (std::isnan(y0_m_)) y0_m_ = live_ && std::isfinite(live_->y0_m()) ? live_->y0_m() : f.tool_y_m;
       rows_.push_back(trace_row_from_frame(f, src_.info(k).travel_x_m, y0_m_, scene_.slider.length_m));
     }
     json j = {{"y0_mm", y0_m_ * 1e3}, {"from", from}, {"frames", rows_.size()}};

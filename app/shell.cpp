@@ -152,9 +152,9 @@ std::string Shell::Impl::frame_line() {
   const double x = travel_m();
   if (std::isfinite(x)) s += fmt(", x = %.3f mm", x / kMm);
   s += fmt("; %zu grains, %zu contacts", f.grain_count(), f.contacts.size());
-  if (f.has_slider)
-    s += fmt("; slider at (%.3f, %.3f) mm, theta = %.3f deg", f.slider_x_m / kMm, f.slider_y_m / kMm,
-             f.slider_theta_rad * 180.0 / M_PI);
+  if (f.has_tool)
+    s += fmt("; slider at (%.3f, %.3f) mm, theta = %.3f deg", f.tool_x_m / kMm, f.tool_y_m / kMm,
+             f.tool_theta_rad * 180.0 / M_PI);
   return s;
 }
 

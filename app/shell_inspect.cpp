@@ -41,8 +41,8 @@ void Shell::Impl::cmd_pick(const Words& a) {
     if (d <= f.r_m[i] && d < bd) bd = d, best = int(i) + 1;
     if (d - f.r_m[i] < nd) nd = d - f.r_m[i], nearest = int(i) + 1;
   }
-  for (size_t k = 0; k < f.slider_disks.size(); ++k) {
-    const auto& s = f.slider_disks[k];
+  for (size_t k = 0; k < f.tool_disks.size(); ++k) {
+    const auto& s = f.tool_disks[k];
     const double d = std::hypot(s.x_m - px, s.y_m - py);
     if (d <= s.r_m && d < bd) bd = d, best = -1 - int(k);
     if (d - s.r_m < nd) nd = d - s.r_m, nearest = -1 - int(k);
@@ -62,11 +62,11 @@ void Shell::Impl::cmd_pick(const Words& a) {
             f.x_m[i] / kMm, f.y_m[i] / kMm, f.vx_m_s[i] / kMm, f.vy_m_s[i] / kMm, f.omega_rad_s[i]));
   } else {
     const size_t k = size_t(-1 - best);
-    const auto& s = f.slider_disks[k];
+    const auto& s = f.tool_disks[k];
     say(fmt("slider disk %zu of %zu: d = %.4f mm, centre (%.5f, %.5f) mm; slider v = (%.4f, %.4f) mm/s, omega = "
             "%.4g rad/s; grains on the disk: F = (%.6e, %.6e) N",
-            k, f.slider_disks.size(), 2 * s.r_m / kMm, s.x_m / kMm, s.y_m / kMm, f.slider_vx_m_s / kMm,
-            f.slider_vy_m_s / kMm, f.slider_omega_rad_s, s.fx_N, s.fy_N));
+            k, f.tool_disks.size(), 2 * s.r_m / kMm, s.x_m / kMm, s.y_m / kMm, f.tool_vx_m_s / kMm,
+            f.tool_vy_m_s / kMm, f.tool_omega_rad_s, s.fx_N, s.fy_N));
   }
   // its contacts, as the force of the other body on the picked one: F = fn n + ft t, n from the
   // other to the picked one, t = n turned +90 deg (for j the snapshot's n flips, fn and ft stay)
@@ -85,7 +85,7 @@ void Shell::Impl::cmd_pick(const Words& a) {
     const std::string on = other >= 0 ? fmt("grain %d", other) : fmt("slider disk %d", -1 - other);
     rows.push_back(fmt("    %-16s %13.6e %13.6e   (%+.4f, %+.4f)", on.c_str(), c.fn_N, c.ft_N, nx, ny));
   }
-  if (kind == Kind::scene && slider_contacts_unknown() && f.has_slider)
+  if (kind == Kind::scene && slider_contacts_unknown() && f.has_tool)
     say("  (grain-slider contacts unknown until the next step: the checkpoint predates their saving)");
   if (rows.empty()) {
     say("  no contact");
@@ -156,8 +156,8 @@ void Shell::Impl::cmd_forces(const Words& a) {
     bool ok = false;
     if (cm.j >= 0 && size_t(cm.j) < f.grain_count()) {
       xj = f.x_m[size_t(cm.j)], yj = f.y_m[size_t(cm.j)], rj = f.r_m[size_t(cm.j)], ok = true;
-    } else if (cm.j < 0 && size_t(-1 - cm.j) < f.slider_disks.size()) {
-      const auto& dk = f.slider_disks[size_t(-1 - cm.j)];
+    } else if (cm.j < 0 && size_t(-1 - cm.j) < f.tool_disks.size()) {
+      const auto& dk = f.tool_disks[size_t(-1 - cm.j)];
       xj = dk.x_m, yj = dk.y_m, rj = dk.r_m, ok = true;
     }
     if (ok) {

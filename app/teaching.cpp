@@ -57,11 +57,11 @@ Traces traces_from_signals_csv(const std::string& path) {
 TraceRow trace_row_from_frame(const FrameSnapshot& f, double x_m, double y0_m, double slider_length_m) {
   TraceRow r;
   r.x_mm = x_m * 1e3;
-  if (f.has_slider) {
-    const double dy = f.slider_y_m - y0_m;
+  if (f.has_tool) {
+    const double dy = f.tool_y_m - y0_m;
     r.y_mm = dy * 1e3;
-    r.theta_deg = f.slider_theta_rad * 180.0 / M_PI;
-    r.h_mm = (dy - 0.5 * slider_length_m * std::sin(f.slider_theta_rad)) * 1e3;
+    r.theta_deg = f.tool_theta_rad * 180.0 / M_PI;
+    r.h_mm = (dy - 0.5 * slider_length_m * std::sin(f.tool_theta_rad)) * 1e3;
   }
   const double vth = f.heap_speed_fraction * f.drive_speed_m_s, v2 = vth * vth;
   int n = 0;

@@ -580,8 +580,8 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
     L.view_y0_m = opt.camera.y0_m;
   } else {
     double cx = 0;
-    if (s.has_slider) {
-      cx = s.slider_x_m;
+    if (s.has_tool) {
+      cx = s.tool_x_m;
     } else if (n) {
       for (size_t g = 0; g < n; ++g) cx += s.x_m[g];
       cx /= n;
@@ -608,9 +608,9 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   // ---- flow-direction background (Fig. 8 style)
   const bool draw_lines = has("streamlines") && flow && flow->frames() > 0;
   double frame_dx = 0, frame_dy = 0;  // slider frame -> lab
-  if (flow && s.has_slider) {
-    frame_dx = s.slider_x_m;
-    if (flow->params().follow_y) frame_dy = s.slider_y_m;
+  if (flow && s.has_tool) {
+    frame_dx = s.tool_x_m;
+    if (flow->params().follow_y) frame_dy = s.tool_y_m;
   }
   if (draw_lines && opt.flow_background) {
     const GridField g = flow->velocity_grid();
@@ -671,8 +671,8 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
         return true;
       }
       const size_t kd = static_cast<size_t>(-1 - static_cast<int64_t>(j));
-      if (kd >= s.slider_disks.size()) return false;
-      x = s.slider_disks[kd].x_m; y = s.slider_disks[kd].y_m;
+      if (kd >= s.tool_disks.size()) return false;
+      x = s.tool_disks[kd].x_m; y = s.tool_disks[kd].y_m;
       return true;
     };
     double scale = opt.force_scale_N_per_px;
@@ -697,8 +697,8 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   }
 
   // ---- slider
-  if (has("slider") && s.has_slider) {
-    for (const auto& d : s.slider_disks) {
+  if (has("slider") && s.has_tool) {
+    for (const auto& d : s.tool_disks) {
       if (!in_view(d.x_m, d.y_m, d.r_m)) continue;
       const float rp = static_cast<float>(d.r_m * k);
       I.disk(px(d.x_m), py(d.y_m), rp, rp > 3.0f ? 1.0f : 0.0f, kSlider, kSliderRim);
@@ -724,7 +724,7 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
 
   // ---- time-averaged slider forces
   double arrow_ref_N = 0;
-  if (has("slider_forces") && avg && avg->frames() > 0 && s.has_slider && avg->size() == s.slider_disks.size()) {
+  if (has("slider_forces") && avg && avg->frames() > 0 && s.has_tool && avg->size() == s.tool_disks.size()) {
     double fmax = 0;
     for (size_t q = 0; q < avg->size(); ++q) fmax = std::max(fmax, std::hypot(avg->fx_body_N(q), avg->fy_body_N(q)));
     double scale = opt.slider_force_scale_m_per_N;
@@ -733,8 +733,8 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
     const float hw = std::max(1.0f, 0.08f * d_px);
     for (size_t q = 0; q < avg->size(); ++q) {
       double fx, fy;
-      avg->force_lab(q, s.slider_theta_rad, fx, fy);
-      const auto& d = s.slider_disks[q];
+      avg->force_lab(q, s.tool_theta_rad, fx, fy);
+      const auto& d = s.tool_disks[q];
       const double x1 = d.x_m + fx * scale, y1 = d.y_m + fy * scale;
       const float len = std::hypot(px(x1) - px(d.x_m), py(y1) - py(d.y_m));
       if (len < 0.5f) continue;
@@ -754,7 +754,7 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
 
     // info text, top left
     std::string info = "t = " + fmt("%.4f", s.time_s) + " s";
-    if (s.has_slider) info += "    x = " + fmt("%.2f", s.slider_x_m * 1e3) + " mm";
+    if (s.has_tool) info += "    x = " + fmt("%.2f", s.tool_x_m * 1e3) + " mm";
     if (s.pressure_Pa > 0) info += "    P = " + fmt("%.1f", s.pressure_Pa) + " Pa";
     {
       const int w = static_cast<int>(std::ceil(A.text_width(info)));
@@ -886,7 +886,7 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
 
   img.set_text("scene", s.scene_name);
   img.set_text("time_s", fmt("%.9g", s.time_s));
-  img.set_text("x_mm", fmt("%.6f", (s.has_slider ? s.slider_x_m : vx0 + 0.5 * L.view_width_m) * 1e3));
+  img.set_text("x_mm", fmt("%.6f", (s.has_tool ? s.tool_x_m : vx0 + 0.5 * L.view_width_m) * 1e3));
   img.set_text("version", SANDSLIDER_VERSION);
   std::string layers;
   for (const auto& l : opt.layers) layers += (layers.empty() ? "" : ",") + l;

@@ -73,29 +73,29 @@ FrameSnapshot synthetic_pile(const SyntheticPileParams& p) {
     if (f < first) add(a, f);
   }
   if (p.slider) {
-    s.has_slider = true;
+    s.has_tool = true;
     const double len = cols * d / 3.0, rs = 0.6 * d;
-    s.slider_x_m = 0.5 * cols * d;
-    s.slider_y_m = top + 0.5 * d + rs;
-    s.slider_vx_m_s = p.drive_speed_m_s;
+    s.tool_x_m = 0.5 * cols * d;
+    s.tool_y_m = top + 0.5 * d + rs;
+    s.tool_vx_m_s = p.drive_speed_m_s;
     for (double x = -0.5 * len; x <= 0.5 * len; x += 2 * rs) {
-      SnapshotSliderDisk sd;
-      sd.x_m = s.slider_x_m + x;
-      sd.y_m = s.slider_y_m;
+      SnapshotToolDisk sd;
+      sd.x_m = s.tool_x_m + x;
+      sd.y_m = s.tool_y_m;
       sd.r_m = rs;
       sd.fy_N = weight_per_depth * d * E(rng);
-      s.slider_disks.push_back(sd);
+      s.tool_disks.push_back(sd);
     }
     // a front spatula at 45 degrees
     for (int k = 1; k < 8; ++k) {
-      SnapshotSliderDisk sd;
-      sd.x_m = s.slider_x_m + 0.5 * len + k * 2 * rs / std::sqrt(2.0);
-      sd.y_m = s.slider_y_m + k * 2 * rs / std::sqrt(2.0);
+      SnapshotToolDisk sd;
+      sd.x_m = s.tool_x_m + 0.5 * len + k * 2 * rs / std::sqrt(2.0);
+      sd.y_m = s.tool_y_m + k * 2 * rs / std::sqrt(2.0);
       sd.r_m = rs;
-      s.slider_disks.push_back(sd);
+      s.tool_disks.push_back(sd);
     }
     // the heap: grains near the surface in front of the slider move with it
-    const double x_front = s.slider_x_m + 0.5 * len;
+    const double x_front = s.tool_x_m + 0.5 * len;
     for (size_t g = first; g < n; ++g) {
       const double ahead = s.x_m[g] - x_front, below = top - s.y_m[g];
       if (ahead > -2 * d && ahead < 6 * d && below < 4 * d) {

@@ -44,10 +44,10 @@ void FlowField::accumulate(const FrameSnapshot& s) {
   const double norm = 1.0 / (2.0 * M_PI * w * w * (1.0 - std::exp(-4.5)));
   const double inv2w2 = 1.0 / (2.0 * w * w);
   double xs = 0, ys = 0, ux = 0, uy = 0;
-  if (s.has_slider) {
-    xs = s.slider_x_m;
-    ux = s.slider_vx_m_s;
-    if (p_.follow_y) { ys = s.slider_y_m; uy = s.slider_vy_m_s; }
+  if (s.has_tool) {
+    xs = s.tool_x_m;
+    ux = s.tool_vx_m_s;
+    if (p_.follow_y) { ys = s.tool_y_m; uy = s.tool_vy_m_s; }
   }
   const size_t n = s.grain_count();
   for (size_t g = 0; g < n; ++g) {
@@ -124,17 +124,17 @@ GridField FlowField::velocity_grid() const {
 }
 
 void SliderForceProfile::accumulate(const FrameSnapshot& s) {
-  if (!s.has_slider) return;
-  if (fx_body_.size() != s.slider_disks.size()) {
+  if (!s.has_tool) return;
+  if (fx_body_.size() != s.tool_disks.size()) {
     if (frames_ != 0)
       throw std::invalid_argument("SliderForceProfile: the slider changed from " + std::to_string(fx_body_.size()) +
-                                  " to " + std::to_string(s.slider_disks.size()) + " disks");
-    fx_body_.assign(s.slider_disks.size(), 0.0);
-    fy_body_.assign(s.slider_disks.size(), 0.0);
+                                  " to " + std::to_string(s.tool_disks.size()) + " disks");
+    fx_body_.assign(s.tool_disks.size(), 0.0);
+    fy_body_.assign(s.tool_disks.size(), 0.0);
   }
-  const double c = std::cos(s.slider_theta_rad), sn = std::sin(s.slider_theta_rad);
-  for (size_t k = 0; k < s.slider_disks.size(); ++k) {
-    const auto& d = s.slider_disks[k];
+  const double c = std::cos(s.tool_theta_rad), sn = std::sin(s.tool_theta_rad);
+  for (size_t k = 0; k < s.tool_disks.size(); ++k) {
+    const auto& d = s.tool_disks[k];
     fx_body_[k] += c * d.fx_N + sn * d.fy_N;   // R(-theta) f
     fy_body_[k] += -sn * d.fx_N + c * d.fy_N;
   }

@@ -48,10 +48,10 @@ Centre centre_of(const FrameSnapshot& f, int32_t i) {
     return {f.x_m[i], f.y_m[i], f.r_m[i]};
   }
   const int64_t d = -1 - static_cast<int64_t>(i);
-  if (static_cast<size_t>(d) >= f.slider_disks.size())
+  if (static_cast<size_t>(d) >= f.tool_disks.size())
     throw ExportError("frame at step " + std::to_string(f.step) + ": a contact names slider disk " + std::to_string(d) +
-                      " of " + std::to_string(f.slider_disks.size()));
-  const SnapshotSliderDisk& s = f.slider_disks[static_cast<size_t>(d)];
+                      " of " + std::to_string(f.tool_disks.size()));
+  const SnapshotToolDisk& s = f.tool_disks[static_cast<size_t>(d)];
   return {s.x_m, s.y_m, s.r_m};
 }
 
@@ -62,7 +62,7 @@ struct Box {
 Box box_of(const FrameSnapshot& f, const DumpOptions& o) {
   double rmax = 0;
   for (double r : f.r_m) rmax = std::max(rmax, r);
-  for (const auto& d : f.slider_disks) rmax = std::max(rmax, d.r_m);
+  for (const auto& d : f.tool_disks) rmax = std::max(rmax, d.r_m);
   if (rmax <= 0) rmax = 0.5 * f.mean_diameter_m;
   Box b{o.xlo_m, o.xhi_m, o.ylo_m, o.yhi_m, -rmax, rmax};
   if (!(o.xlo_m < o.xhi_m) || !(o.ylo_m < o.yhi_m)) {
@@ -76,7 +76,7 @@ Box box_of(const FrameSnapshot& f, const DumpOptions& o) {
       yhi = std::max(yhi, y + r);
     };
     for (size_t k = 0; k < f.x_m.size(); ++k) take(f.x_m[k], f.y_m[k], f.r_m[k]);
-    for (const auto& d : f.slider_disks) take(d.x_m, d.y_m, d.r_m);
+    for (const auto& d : f.tool_disks) take(d.x_m, d.y_m, d.r_m);
     if (!(xlo <= xhi)) {  // no particles
       xlo = ylo = 0;
       xhi = yhi = 2 * rmax;
@@ -132,7 +132,7 @@ void write_file(const std::string& path, const std::string& text) {
 
 std::string dump_text(const FrameSnapshot& f, const DumpOptions& o) {
   check_grains(f);
-  const size_t n = f.x_m.size(), nd = f.slider_disks.size();
+  const size_t n = f.x_m.size(), nd = f.tool_disks.size();
   std::string s;
   s.reserve(128 + (n + nd) * 160);
   header(s, f, o, "ATOMS", n + nd);
@@ -161,11 +161,11 @@ std::string dump_text(const FrameSnapshot& f, const DumpOptions& o) {
         f.vx_m_s[k], f.vy_m_s[k], f.r_m[k], f.omega_rad_s[k]);
   // A slider disk moves with the rigid slider: v = v_slider + omega x (c - c_slider).
   for (size_t d = 0; d < nd; ++d) {
-    const SnapshotSliderDisk& sd = f.slider_disks[d];
-    const double rx = sd.x_m - f.slider_x_m, ry = sd.y_m - f.slider_y_m;
+    const SnapshotToolDisk& sd = f.tool_disks[d];
+    const double rx = sd.x_m - f.tool_x_m, ry = sd.y_m - f.tool_y_m;
     row(static_cast<int64_t>(n + d) + 1, kLammpsTypeSliderDisk, sd.x_m, sd.y_m,
-        f.slider_vx_m_s - f.slider_omega_rad_s * ry, f.slider_vy_m_s + f.slider_omega_rad_s * rx, sd.r_m,
-        f.slider_omega_rad_s);
+        f.tool_vx_m_s - f.tool_omega_rad_s * ry, f.tool_vy_m_s + f.tool_omega_rad_s * rx, sd.r_m,
+        f.tool_omega_rad_s);
   }
   return s;
 }

@@ -177,27 +177,29 @@ std::string encode_frame(const FrameSnapshot& f, double travel_x_m) {
   e.array("contacts/ft_N", ft);
   e.array("contacts/nx", nx);
   e.array("contacts/ny", ny);
-  e.scalar("slider/present", static_cast<uint8_t>(f.has_slider ? 1 : 0));
-  e.scalar("slider/x_m", f.slider_x_m);
-  e.scalar("slider/y_m", f.slider_y_m);
-  e.scalar("slider/theta_rad", f.slider_theta_rad);
-  e.scalar("slider/vx_m_s", f.slider_vx_m_s);
-  e.scalar("slider/vy_m_s", f.slider_vy_m_s);
-  e.scalar("slider/omega_rad_s", f.slider_omega_rad_s);
-  const size_t nd = f.slider_disks.size();
+  // the tool: "tool/*" (recordings made before tools had a kind wrote "slider/*", read below)
+  e.scalar("tool/present", static_cast<uint8_t>(f.has_tool ? 1 : 0));
+  e.array("tool/kind", std::vector<uint8_t>(f.tool_kind.begin(), f.tool_kind.end()));
+  e.scalar("tool/x_m", f.tool_x_m);
+  e.scalar("tool/y_m", f.tool_y_m);
+  e.scalar("tool/theta_rad", f.tool_theta_rad);
+  e.scalar("tool/vx_m_s", f.tool_vx_m_s);
+  e.scalar("tool/vy_m_s", f.tool_vy_m_s);
+  e.scalar("tool/omega_rad_s", f.tool_omega_rad_s);
+  const size_t nd = f.tool_disks.size();
   std::vector<double> dx(nd), dy(nd), dr(nd), dfx(nd), dfy(nd);
   for (size_t k = 0; k < nd; ++k) {
-    dx[k] = f.slider_disks[k].x_m;
-    dy[k] = f.slider_disks[k].y_m;
-    dr[k] = f.slider_disks[k].r_m;
-    dfx[k] = f.slider_disks[k].fx_N;
-    dfy[k] = f.slider_disks[k].fy_N;
+    dx[k] = f.tool_disks[k].x_m;
+    dy[k] = f.tool_disks[k].y_m;
+    dr[k] = f.tool_disks[k].r_m;
+    dfx[k] = f.tool_disks[k].fx_N;
+    dfy[k] = f.tool_disks[k].fy_N;
   }
-  e.array("slider/disk_x_m", dx);
-  e.array("slider/disk_y_m", dy);
-  e.array("slider/disk_r_m", dr);
-  e.array("slider/disk_fx_N", dfx);
-  e.array("slider/disk_fy_N", dfy);
+  e.array("tool/disk_x_m", dx);
+  e.array("tool/disk_y_m", dy);
+  e.array("tool/disk_r_m", dr);
+  e.array("tool/disk_fx_N", dfx);
+  e.array("tool/disk_fy_N", dfy);
   return e.finish();
 }
 
@@ -285,19 +287,27 @@ FrameSnapshot decode_frame(const std::string& raw, const std::string& where) {
   const auto nx = d.vec<double>("contacts/nx", &nc), ny = d.vec<double>("contacts/ny", &nc);
   f.contacts.resize(nc);
   for (size_t k = 0; k < nc; ++k) f.contacts[k] = {ci[k], cj[k], fn[k], ft[k], nx[k], ny[k]};
-  f.has_slider = d.scalar<uint8_t>("slider/present") != 0;
-  f.slider_x_m = d.scalar<double>("slider/x_m");
-  f.slider_y_m = d.scalar<double>("slider/y_m");
-  f.slider_theta_rad = d.scalar<double>("slider/theta_rad");
-  f.slider_vx_m_s = d.scalar<double>("slider/vx_m_s");
-  f.slider_vy_m_s = d.scalar<double>("slider/vy_m_s");
-  f.slider_omega_rad_s = d.scalar<double>("slider/omega_rad_s");
-  const uint64_t nd = d.count("slider/disk_x_m");
-  const auto dx = d.vec<double>("slider/disk_x_m", &nd), dy = d.vec<double>("slider/disk_y_m", &nd);
-  const auto dr = d.vec<double>("slider/disk_r_m", &nd);
-  const auto dfx = d.vec<double>("slider/disk_fx_N", &nd), dfy = d.vec<double>("slider/disk_fy_N", &nd);
-  f.slider_disks.resize(nd);
-  for (size_t k = 0; k < nd; ++k) f.slider_disks[k] = {dx[k], dy[k], dr[k], dfx[k], dfy[k]};
+  // the tool's keys: "tool/*", or "slider/*" in recordings made before tools had a kind
+  const std::string t = d.has("tool/present") ? "tool/" : "slider/";
+  f.has_tool = d.scalar<uint8_t>(t + "present") != 0;
+  if (t == "tool/") {
+    const auto kind = d.vec<uint8_t>("tool/kind");
+    f.tool_kind.assign(kind.begin(), kind.end());
+  } else if (f.has_tool) {
+    f.tool_kind = "slider";
+  }
+  f.tool_x_m = d.scalar<double>(t + "x_m");
+  f.tool_y_m = d.scalar<double>(t + "y_m");
+  f.tool_theta_rad = d.scalar<double>(t + "theta_rad");
+  f.tool_vx_m_s = d.scalar<double>(t + "vx_m_s");
+  f.tool_vy_m_s = d.scalar<double>(t + "vy_m_s");
+  f.tool_omega_rad_s = d.scalar<double>(t + "omega_rad_s");
+  const uint64_t nd = d.count(t + "disk_x_m");
+  const auto dx = d.vec<double>(t + "disk_x_m", &nd), dy = d.vec<double>(t + "disk_y_m", &nd);
+  const auto dr = d.vec<double>(t + "disk_r_m", &nd);
+  const auto dfx = d.vec<double>(t + "disk_fx_N", &nd), dfy = d.vec<double>(t + "disk_fy_N", &nd);
+  f.tool_disks.resize(nd);
+  for (size_t k = 0; k < nd; ++k) f.tool_disks[k] = {dx[k], dy[k], dr[k], dfx[k], dfy[k]};
   // what readers of a frame index with: a contact names a grain of the frame, and a grain or a
   // slider disk (j = -1 - disk) of it
   for (size_t k = 0; k < nc; ++k) {

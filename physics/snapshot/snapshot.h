@@ -9,13 +9,14 @@
 namespace ss {
 
 struct SnapshotContact {
-  int32_t i = 0, j = 0;    // grain indices; j = -1 - k for slider disk k
+  int32_t i = 0, j = 0;    // grain indices; j = -1 - k for the tool's disk k
   double fn_N = 0.0;       // normal force magnitude (repulsive > 0)
   double ft_N = 0.0;       // tangential force (signed, along t = n rotated +90 deg)
   double nx = 0.0, ny = 0.0;  // unit normal from j to i
 };
 
-struct SnapshotSliderDisk {
+// One of the tool's disks (physics/tools/tool.h).
+struct SnapshotToolDisk {
   double x_m = 0, y_m = 0, r_m = 0;
   double fx_N = 0, fy_N = 0;  // force of the grains on this disk at this instant
 };
@@ -24,7 +25,7 @@ struct FrameSnapshot {
   std::string scene_name;
   double time_s = 0.0;
   uint64_t step = 0;
-  double drive_speed_m_s = 0.0;      // v, for the heap threshold and the slider frame
+  double drive_speed_m_s = 0.0;      // v, for the heap threshold and the tool's frame
   double heap_speed_fraction = 0.625;
   double pressure_Pa = 0.0;
   double mean_diameter_m = 0.5e-3;
@@ -40,11 +41,12 @@ struct FrameSnapshot {
 
   std::vector<SnapshotContact> contacts;
 
-  // slider (empty disks = no slider)
-  bool has_slider = false;
-  double slider_x_m = 0, slider_y_m = 0, slider_theta_rad = 0;  // plate middle and pitch
-  double slider_vx_m_s = 0, slider_vy_m_s = 0, slider_omega_rad_s = 0;
-  std::vector<SnapshotSliderDisk> slider_disks;
+  // the tool (the slider, or any other Tool: its kind, ToolPose and disks)
+  bool has_tool = false;
+  std::string tool_kind;             // Tool::kind(), "slider" in recordings made before tools had one
+  double tool_x_m = 0, tool_y_m = 0, tool_theta_rad = 0;  // its reference point and pitch
+  double tool_vx_m_s = 0, tool_vy_m_s = 0, tool_omega_rad_s = 0;
+  std::vector<SnapshotToolDisk> tool_disks;
 
   size_t grain_count() const { return x_m.size(); }
   int32_t id_of(size_t i) const { return grain_id.empty() ? static_cast<int32_t>(i) : grain_id[i]; }

@@ -3,12 +3,12 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "physics/tools/slider.h"
+#include "physics/tools/tool.h"
 #include "physics/engine/world.h"
 
 namespace ss {
 
-FrameSnapshot make_snapshot(const World& w, const Slider* slider, double xlo, double xhi) {
+FrameSnapshot make_snapshot(const World& w, const Tool* tool, double xlo, double xhi) {
   const GrainState& g = w.grains;
   const Scene& s = w.scene();
   FrameSnapshot f;
@@ -53,21 +53,21 @@ FrameSnapshot make_snapshot(const World& w, const Slider* slider, double xlo, do
       f.contacts.push_back({ii->second, jj->second, pf.fn, pf.ft, dx / r, dy / r});
     }
   }
-  if (slider) {
-    f.has_slider = true;
-    f.slider_x_m = slider->x;
-    f.slider_y_m = slider->y;
-    f.slider_theta_rad = slider->theta;
-    f.slider_vx_m_s = slider->vx;
-    f.slider_vy_m_s = slider->vy;
-    f.slider_omega_rad_s = slider->omega;
-    const auto& disks = slider->disks();
-    for (size_t k = 0; k < disks.size(); ++k) {
-      double wx, wy;
-      slider->disk_position(k, wx, wy);
-      f.slider_disks.push_back({wx, wy, disks[k].r, slider->disk_fx[k], slider->disk_fy[k]});
+  if (tool) {
+    f.has_tool = true;
+    f.tool_kind = tool->kind();
+    const ToolPose p = tool->pose();
+    f.tool_x_m = p.x_m;
+    f.tool_y_m = p.y_m;
+    f.tool_theta_rad = p.theta_rad;
+    f.tool_vx_m_s = p.vx_m_s;
+    f.tool_vy_m_s = p.vy_m_s;
+    f.tool_omega_rad_s = p.omega_rad_s;
+    for (size_t k = 0; k < tool->disk_count(); ++k) {
+      const ToolDisk d = tool->disk(k);
+      f.tool_disks.push_back({d.x_m, d.y_m, d.r_m, d.fx_N, d.fy_N});
     }
-    for (const auto& c : slider->contacts()) {
+    for (const auto& c : tool->contacts()) {
       auto ii = index.find(c.grain);
       if (ii == index.end()) continue;
       f.contacts.push_back({ii->second, -1 - static_cast<int32_t>(c.disk), c.fn, c.ft, c.nx, c.ny});

@@ -164,7 +164,7 @@ TEST(Cli, RunWritesFramesAndAVideoWhenTheSceneAsks) {
   EXPECT_EQ(rec.frames(), 7u);
   EXPECT_TRUE(rec.finished());
   const ss::FrameSnapshot f = rec.read(3);
-  EXPECT_TRUE(f.has_slider);
+  EXPECT_TRUE(f.has_tool);
   EXPECT_GT(f.grain_count(), 100u);
   EXPECT_FALSE(f.contacts.empty());
 }

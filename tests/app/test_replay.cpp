@@ -256,7 +256,7 @@ TEST_F(Replay, ExportedDumpsParseAndTheirForcesAreTheRecordings) {
   ASSERT_EQ(g.size(), 1u);
   EXPECT_EQ(g[0].step, static_cast<long>(f.step));
   EXPECT_EQ(g[0].columns, (std::vector<std::string>{"id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", "omegaz"}));
-  ASSERT_EQ(g[0].rows.size(), f.grain_count() + f.slider_disks.size());
+  ASSERT_EQ(g[0].rows.size(), f.grain_count() + f.tool_disks.size());
   for (size_t i = 0; i < f.grain_count(); ++i) {
     EXPECT_EQ(std::stod(g[0].rows[i][2]), f.x_m[i]);
     EXPECT_EQ(std::stod(g[0].rows[i][5]), f.vx_m_s[i]);

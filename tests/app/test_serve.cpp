@@ -360,7 +360,7 @@ TEST(ServeLive, PausedRunStepsOneFrameKeepsIdsAndLeavesACheckpoint) {
   size_t g = 0;
   double best = 1e9;
   for (size_t i = 0; i < f0.grain_count(); ++i) {
-    const double dist = std::hypot(f0.x_m[i] - f0.slider_x_m, f0.y_m[i] - (f0.slider_y_m - 1e-3));
+    const double dist = std::hypot(f0.x_m[i] - f0.tool_x_m, f0.y_m[i] - (f0.tool_y_m - 1e-3));
     if (!f0.fixed[i] && dist < best) best = dist, g = i;
   }
   const json p0 = get_json(c, "/api/pick?frame=0&x_mm=" + std::to_string(f0.x_m[g] * 1e3) + "&y_mm=" + std::to_string(f0.y_m[g] * 1e3));

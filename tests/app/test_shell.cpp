@@ -291,10 +291,10 @@ ss::FrameSnapshot synthetic_frame(double t) {
   f.contacts.push_back({2, 1, 3.0e-4 + t, -1.5e-5, 1.0, 0.0});
   f.contacts.push_back({1, 3, 2.0e-4 + t, 0.0, 0.0, 1.0});
   f.contacts.push_back({2, -1, 4.0e-4 + t, 1.0e-5, -1.0, 0.0});
-  f.has_slider = true;
-  f.slider_x_m = 4e-3;
-  f.slider_y_m = 1e-3;
-  f.slider_disks.push_back({3.97e-3 + t * 1e-3, 1e-3, 0.5e-3, 4.0e-4, 0.0});
+  f.has_tool = true;
+  f.tool_x_m = 4e-3;
+  f.tool_y_m = 1e-3;
+  f.tool_disks.push_back({3.97e-3 + t * 1e-3, 1e-3, 0.5e-3, 4.0e-4, 0.0});
   return f;
 }
 

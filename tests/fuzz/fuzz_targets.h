@@ -186,7 +186,7 @@ inline int recording(const uint8_t* data, size_t size) {
               "grain arrays of one length");
         for (const auto& c : s.contacts) {
           check(c.i >= 0 && static_cast<size_t>(c.i) < n, "contact i names a grain");
-          check(c.j < 0 ? static_cast<size_t>(-1 - static_cast<int64_t>(c.j)) < s.slider_disks.size()
+          check(c.j < 0 ? static_cast<size_t>(-1 - static_cast<int64_t>(c.j)) < s.tool_disks.size()
                         : static_cast<size_t>(c.j) < n,
                 "contact j names a grain or a slider disk");
         }

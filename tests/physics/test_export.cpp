@@ -51,23 +51,23 @@ FrameSnapshot small_frame(uint64_t step = 4321) {
     f.fixed.push_back(k == 0);
     f.active.push_back(1);
   }
-  f.has_slider = true;
-  f.slider_x_m = 1.0e-3;
-  f.slider_y_m = 1.5e-3;
-  f.slider_theta_rad = 0.02;
-  f.slider_vx_m_s = 0.01;
-  f.slider_vy_m_s = -1e-4;
-  f.slider_omega_rad_s = 0.3;
-  f.slider_disks.push_back({0.8e-3, 1.2e-3, 0.26e-3, 1.5e-5, -2.5e-4});
-  f.slider_disks.push_back({1.3e-3, 1.2e-3, 0.26e-3, -1e-6, -3.1e-4});
+  f.has_tool = true;
+  f.tool_x_m = 1.0e-3;
+  f.tool_y_m = 1.5e-3;
+  f.tool_theta_rad = 0.02;
+  f.tool_vx_m_s = 0.01;
+  f.tool_vy_m_s = -1e-4;
+  f.tool_omega_rad_s = 0.3;
+  f.tool_disks.push_back({0.8e-3, 1.2e-3, 0.26e-3, 1.5e-5, -2.5e-4});
+  f.tool_disks.push_back({1.3e-3, 1.2e-3, 0.26e-3, -1e-6, -3.1e-4});
   auto contact = [&](int32_t i, int32_t j, double fn, double ft) {
     double xj, yj;
     if (j >= 0) {
       xj = f.x_m[j];
       yj = f.y_m[j];
     } else {
-      xj = f.slider_disks[-1 - j].x_m;
-      yj = f.slider_disks[-1 - j].y_m;
+      xj = f.tool_disks[-1 - j].x_m;
+      yj = f.tool_disks[-1 - j].y_m;
     }
     const double dx = f.x_m[i] - xj, dy = f.y_m[i] - yj, d = std::hypot(dx, dy);
     f.contacts.push_back({i, j, fn, ft, dx / d, dy / d});
@@ -198,13 +198,13 @@ TEST(Export, DumpParsesAsLammpsAndCarriesTheSnapshot) {
       EXPECT_TRUE(same_bits(d.at(k, "vx"), f.vx_m_s[k]) && same_bits(d.at(k, "vy"), f.vy_m_s[k]));
       EXPECT_TRUE(same_bits(d.at(k, "omegaz"), f.omega_rad_s[k]));
     } else {
-      const auto& disk = f.slider_disks[k - 5];
+      const auto& disk = f.tool_disks[k - 5];
       EXPECT_EQ(d.integer(k, "type"), kLammpsTypeSliderDisk);
       EXPECT_TRUE(same_bits(x, disk.x_m) && same_bits(y, disk.y_m) && same_bits(rad, disk.r_m));
       // rigid-body velocity of the disk centre
-      EXPECT_DOUBLE_EQ(d.at(k, "vx"), f.slider_vx_m_s - f.slider_omega_rad_s * (disk.y_m - f.slider_y_m));
-      EXPECT_DOUBLE_EQ(d.at(k, "vy"), f.slider_vy_m_s + f.slider_omega_rad_s * (disk.x_m - f.slider_x_m));
-      EXPECT_EQ(d.at(k, "omegaz"), f.slider_omega_rad_s);
+      EXPECT_DOUBLE_EQ(d.at(k, "vx"), f.tool_vx_m_s - f.tool_omega_rad_s * (disk.y_m - f.tool_y_m));
+      EXPECT_DOUBLE_EQ(d.at(k, "vy"), f.tool_vy_m_s + f.tool_omega_rad_s * (disk.x_m - f.tool_x_m));
+      EXPECT_EQ(d.at(k, "omegaz"), f.tool_omega_rad_s);
     }
   }
 }
@@ -320,9 +320,9 @@ TEST(Export, ContactsCsvOfOneFrame) {
     EXPECT_TRUE(same_bits(std::strtod(v[4].c_str(), nullptr), c.ft_N));
     EXPECT_TRUE(same_bits(std::strtod(v[5].c_str(), nullptr), c.nx));
     EXPECT_TRUE(same_bits(std::strtod(v[6].c_str(), nullptr), c.ny));
-    const double xj = c.j >= 0 ? f.x_m[c.j] : f.slider_disks[-1 - c.j].x_m;
-    const double yj = c.j >= 0 ? f.y_m[c.j] : f.slider_disks[-1 - c.j].y_m;
-    const double rj = c.j >= 0 ? f.r_m[c.j] : f.slider_disks[-1 - c.j].r_m;
+    const double xj = c.j >= 0 ? f.x_m[c.j] : f.tool_disks[-1 - c.j].x_m;
+    const double yj = c.j >= 0 ? f.y_m[c.j] : f.tool_disks[-1 - c.j].y_m;
+    const double rj = c.j >= 0 ? f.r_m[c.j] : f.tool_disks[-1 - c.j].r_m;
     const double branch = std::hypot(f.x_m[c.i] - xj, f.y_m[c.i] - yj);
     EXPECT_NEAR(std::strtod(v[9].c_str(), nullptr), branch * 1e3, 1e-12);
     const double overlap = f.r_m[c.i] + rj - branch;
@@ -422,7 +422,7 @@ TEST(Export, LammpsReadsTheDump) {
   ASSERT_EQ(back[0].count, 7u);
   for (size_t k = 0; k < 7; ++k) {
     EXPECT_EQ(back[0].integer(k, "id"), static_cast<long long>(k) + 1);
-    const double x = k < 5 ? f.x_m[k] : f.slider_disks[k - 5].x_m;
+    const double x = k < 5 ? f.x_m[k] : f.tool_disks[k - 5].x_m;
     const double vy = k < 5 ? f.vy_m_s[k] : back[0].at(k, "vy");
     EXPECT_EQ(back[0].at(k, "x"), x);
     EXPECT_EQ(back[0].at(k, "vy"), vy);

@@ -75,15 +75,15 @@ FrameSnapshot make_frame(unsigned seed, size_t n, size_t m, bool slider) {
     f.contacts.push_back(c);
   }
   if (slider) {
-    f.has_slider = true;
-    f.slider_x_m = 0.05 + u(rng) * 1e-3;
-    f.slider_y_m = 0.01;
-    f.slider_theta_rad = 0.01 * u(rng);
-    f.slider_vx_m_s = 0.01;
-    f.slider_vy_m_s = 1e-5 * u(rng);
-    f.slider_omega_rad_s = 1e-3 * u(rng);
+    f.has_tool = true;
+    f.tool_x_m = 0.05 + u(rng) * 1e-3;
+    f.tool_y_m = 0.01;
+    f.tool_theta_rad = 0.01 * u(rng);
+    f.tool_vx_m_s = 0.01;
+    f.tool_vy_m_s = 1e-5 * u(rng);
+    f.tool_omega_rad_s = 1e-3 * u(rng);
     for (size_t d = 0; d < nd; ++d)
-      f.slider_disks.push_back({f.slider_x_m + 1e-3 * d, f.slider_y_m, 0.5e-3, 1e-3 * u(rng), 1e-3 * u(rng)});
+      f.tool_disks.push_back({f.tool_x_m + 1e-3 * d, f.tool_y_m, 0.5e-3, 1e-3 * u(rng), 1e-3 * u(rng)});
   }
   return f;
 }
@@ -120,16 +120,16 @@ void expect_same(const FrameSnapshot& a, const FrameSnapshot& b, const std::stri
     EXPECT_TRUE(same_bits(p.fn_N, q.fn_N) && same_bits(p.ft_N, q.ft_N) && same_bits(p.nx, q.nx) && same_bits(p.ny, q.ny))
         << "contact " << k;
   }
-  EXPECT_EQ(a.has_slider, b.has_slider);
-  EXPECT_TRUE(same_bits(a.slider_x_m, b.slider_x_m));
-  EXPECT_TRUE(same_bits(a.slider_y_m, b.slider_y_m));
-  EXPECT_TRUE(same_bits(a.slider_theta_rad, b.slider_theta_rad));
-  EXPECT_TRUE(same_bits(a.slider_vx_m_s, b.slider_vx_m_s));
-  EXPECT_TRUE(same_bits(a.slider_vy_m_s, b.slider_vy_m_s));
-  EXPECT_TRUE(same_bits(a.slider_omega_rad_s, b.slider_omega_rad_s));
-  ASSERT_EQ(a.slider_disks.size(), b.slider_disks.size());
-  for (size_t k = 0; k < a.slider_disks.size(); ++k) {
-    const auto &p = a.slider_disks[k], &q = b.slider_disks[k];
+  EXPECT_EQ(a.has_tool, b.has_tool);
+  EXPECT_TRUE(same_bits(a.tool_x_m, b.tool_x_m));
+  EXPECT_TRUE(same_bits(a.tool_y_m, b.tool_y_m));
+  EXPECT_TRUE(same_bits(a.tool_theta_rad, b.tool_theta_rad));
+  EXPECT_TRUE(same_bits(a.tool_vx_m_s, b.tool_vx_m_s));
+  EXPECT_TRUE(same_bits(a.tool_vy_m_s, b.tool_vy_m_s));
+  EXPECT_TRUE(same_bits(a.tool_omega_rad_s, b.tool_omega_rad_s));
+  ASSERT_EQ(a.tool_disks.size(), b.tool_disks.size());
+  for (size_t k = 0; k < a.tool_disks.size(); ++k) {
+    const auto &p = a.tool_disks[k], &q = b.tool_disks[k];
     EXPECT_TRUE(same_bits(p.x_m, q.x_m) && same_bits(p.y_m, q.y_m) && same_bits(p.r_m, q.r_m) &&
                 same_bits(p.fx_N, q.fx_N) && same_bits(p.fy_N, q.fy_N))
         << "disk " << k;
@@ -141,8 +141,8 @@ bool identical(const FrameSnapshot& a, const FrameSnapshot& b) {
   if (a.step != b.step || !same_bits(a.time_s, b.time_s) || !same_bits(a.x_m, b.x_m) || !same_bits(a.y_m, b.y_m) ||
       !same_bits(a.r_m, b.r_m) || !same_bits(a.vx_m_s, b.vx_m_s) || !same_bits(a.vy_m_s, b.vy_m_s) ||
       !same_bits(a.omega_rad_s, b.omega_rad_s) || a.fixed != b.fixed || a.active != b.active ||
-      a.contacts.size() != b.contacts.size() || a.slider_disks.size() != b.slider_disks.size() ||
-      a.has_slider != b.has_slider || !same_bits(a.slider_x_m, b.slider_x_m))
+      a.contacts.size() != b.contacts.size() || a.tool_disks.size() != b.tool_disks.size() ||
+      a.has_tool != b.has_tool || !same_bits(a.tool_x_m, b.tool_x_m))
     return false;
   for (size_t k = 0; k < a.contacts.size(); ++k) {
     const auto &p = a.contacts[k], &q = b.contacts[k];
@@ -150,8 +150,8 @@ bool identical(const FrameSnapshot& a, const FrameSnapshot& b) {
         !same_bits(p.ny, q.ny))
       return false;
   }
-  for (size_t k = 0; k < a.slider_disks.size(); ++k)
-    if (!same_bits(a.slider_disks[k].fx_N, b.slider_disks[k].fx_N) || !same_bits(a.slider_disks[k].x_m, b.slider_disks[k].x_m))
+  for (size_t k = 0; k < a.tool_disks.size(); ++k)
+    if (!same_bits(a.tool_disks[k].fx_N, b.tool_disks[k].fx_N) || !same_bits(a.tool_disks[k].x_m, b.tool_disks[k].x_m))
       return false;
   return true;
 }
@@ -492,7 +492,7 @@ TEST(Recording, ThePythonReaderOfTheDocsReadsIt) {
        "    f = r.read(k)\n"
        "    x, fn = f['grains/x_m'], f['contacts/fn_N']\n"
        "    print(f['step'][0], len(x), len(fn), repr(x[-1]) if x else 'none', repr(fn[0]) if fn else 'none',\n"
-       "          repr(r.info[k]['travel_x_m']), f['slider/present'][0], len(f['slider/disk_fx_N']))\n");
+       "          repr(r.info[k]['travel_x_m']), f['tool/present'][0], len(f['tool/disk_fx_N']))\n");
   const auto frames = some_frames();
   const std::string path = write_recording(d / "run.ssrec", frames);
   const std::string bytes = slurp(path);
@@ -529,8 +529,8 @@ TEST(Recording, ThePythonReaderOfTheDocsReadsIt) {
         EXPECT_TRUE(same_bits(std::strtod(fn0.c_str(), nullptr), f.contacts[0].fn_N)) << fn0;
       }
       EXPECT_TRUE(same_bits(std::strtod(travel.c_str(), nullptr), 0.001 * static_cast<double>(k))) << travel;
-      EXPECT_EQ(present, f.has_slider ? 1 : 0);
-      EXPECT_EQ(nd, f.slider_disks.size());
+      EXPECT_EQ(present, f.has_tool ? 1 : 0);
+      EXPECT_EQ(nd, f.tool_disks.size());
     }
   }
   fs::remove_all(d);

@@ -29,9 +29,9 @@ FrameSnapshot moving_pile(double vx, double vy, double xs, double ux, uint32_t s
       s.fixed.push_back(0);
       s.active.push_back(1);
     }
-  s.has_slider = true;
-  s.slider_x_m = xs;
-  s.slider_vx_m_s = ux;
+  s.has_tool = true;
+  s.tool_x_m = xs;
+  s.tool_vx_m_s = ux;
   s.drive_speed_m_s = ux;
   return s;
 }
@@ -191,15 +191,15 @@ TEST(Streamlines, NoTwoLinesCloserThanDTest) {
 TEST(CoarseGrain, SliderForceProfileAveragesInTheBodyFrame) {
   SliderForceProfile prof;
   FrameSnapshot s;
-  s.has_slider = true;
-  s.slider_disks.resize(2);
+  s.has_tool = true;
+  s.tool_disks.resize(2);
   // the same body-frame force (0, 1 N) on disk 0 seen at two pitches
   for (double th : {0.1, -0.1}) {
-    s.slider_theta_rad = th;
-    s.slider_disks[0].fx_N = -std::sin(th);
-    s.slider_disks[0].fy_N = std::cos(th);
-    s.slider_disks[1].fx_N = 2.0;
-    s.slider_disks[1].fy_N = 0.0;
+    s.tool_theta_rad = th;
+    s.tool_disks[0].fx_N = -std::sin(th);
+    s.tool_disks[0].fy_N = std::cos(th);
+    s.tool_disks[1].fx_N = 2.0;
+    s.tool_disks[1].fy_N = 0.0;
     prof.accumulate(s);
   }
   EXPECT_EQ(prof.frames(), 2);

@@ -210,10 +210,10 @@ TEST_P(Backends, SliderContactsGoToTheSliderDisk) {
   SKIP_WITHOUT_BACKEND(GetParam());
   FrameSnapshot s = empty_snapshot();
   add_grain(s, 1e-3, 1e-3, 0.25e-3);
-  s.has_slider = true;
-  s.slider_x_m = 2.5e-3;
-  s.slider_y_m = 2e-3;
-  for (int k = 0; k < 3; ++k) s.slider_disks.push_back({1.5e-3 + k * 0.5e-3, 2e-3 - (k == 1 ? 1e-3 : 0.0), 0.25e-3, 0, 0});
+  s.has_tool = true;
+  s.tool_x_m = 2.5e-3;
+  s.tool_y_m = 2e-3;
+  for (int k = 0; k < 3; ++k) s.tool_disks.push_back({1.5e-3 + k * 0.5e-3, 2e-3 - (k == 1 ? 1e-3 : 0.0), 0.25e-3, 0, 0});
   SnapshotContact c;
   c.i = 0; c.j = -2; c.fn_N = 4e-5; c.nx = -1; c.ny = 0;  // slider disk 1, at (2 mm, 1 mm)
   s.contacts.push_back(c);
@@ -336,7 +336,7 @@ TEST(Render, RenderFrameSetsTextChunks) {
   EXPECT_EQ(img.text_value("scene"), "chunks");
   EXPECT_EQ(img.text_value("version"), SANDSLIDER_VERSION);
   EXPECT_NEAR(std::stod(img.text_value("time_s")), 0.25, 1e-12);
-  EXPECT_NEAR(std::stod(img.text_value("x_mm")), f.s.slider_x_m * 1e3, 1e-6);
+  EXPECT_NEAR(std::stod(img.text_value("x_mm")), f.s.tool_x_m * 1e3, 1e-6);
   EXPECT_FALSE(img.text_value("layers").empty());
 }
 

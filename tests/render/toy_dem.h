@@ -63,7 +63,7 @@ class World {
     sfx_.assign(rel.size(), 0.0);
     sfy_.assign(rel.size(), 0.0);
   }
-  bool has_slider() const { return !srel_.empty(); }
+  bool has_tool() const { return !srel_.empty(); }
 
   // Settles with extra viscous damping until the kinetic energy per grain is small.
   void settle(double max_time) {
@@ -99,19 +99,19 @@ class World {
     for (size_t i = 0; i < nfixed_; ++i) s.fixed[i] = 1;
     s.active.assign(size(), 1);
     s.contacts = contacts_;
-    if (has_slider()) {
-      s.has_slider = true;
-      s.slider_x_m = sx_;
-      s.slider_y_m = sy_;
-      s.slider_vx_m_s = svx_;
+    if (has_tool()) {
+      s.has_tool = true;
+      s.tool_x_m = sx_;
+      s.tool_y_m = sy_;
+      s.tool_vx_m_s = svx_;
       for (size_t k = 0; k < srel_.size(); ++k) {
-        SnapshotSliderDisk d;
+        SnapshotToolDisk d;
         d.x_m = sx_ + srel_[k].first;
         d.y_m = sy_ + srel_[k].second;
         d.r_m = sr_;
         d.fx_N = sfx_[k];
         d.fy_N = sfy_[k];
-        s.slider_disks.push_back(d);
+        s.tool_disks.push_back(d);
       }
     }
     return s;
