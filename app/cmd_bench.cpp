@@ -184,7 +184,7 @@ RunCost run_cost(double mm, double frames_every_mm, const std::string& gl, const
   FrameWriter frames(scene, out_dir, kRunCostScene, set, false);
   if (frames.every_m() > 0)
     ex.set_frame_callback(frames.every_m(),
-                          [&frames](const World& w, const Slider& s, double x, double due) { frames.frame(w, s, x, due); });
+                          [&frames](const World& w, const Tool& s, double x, double due) { frames.frame(w, s, x, due); });
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_seconds();
   const ExperimentResult r = ex.run({});

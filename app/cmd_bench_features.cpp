@@ -55,7 +55,7 @@ void run_bench_features(BenchFeaturesArgs& a) {
     auto calls = std::make_shared<int>(0);
     bench::OutputHooks h;
     h.every_m = fw->every_m();
-    h.frame = [fw, calls](const World& w, const Slider& sl, double x, double due) {
+    h.frame = [fw, calls](const World& w, const Tool& sl, double x, double due) {
       fw->frame(w, sl, x, due);
       ++*calls;
     };

@@ -154,7 +154,7 @@ void run_run(RunArgs a) {
   }
   if (frames->every_m() > 0)
     ex->set_frame_callback(frames->every_m(),
-                           [&frames](const World& w, const Slider& s, double x, double due) { frames->frame(w, s, x, due); });
+                           [&frames](const World& w, const Tool& s, double x, double due) { frames->frame(w, s, x, due); });
   Progress progress("run", a.quiet);
   ExperimentResult res;
   ex->set_stop_flag(&g_stop);

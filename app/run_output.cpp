@@ -158,7 +158,7 @@ void FrameWriter::failed(const std::string& what, double x_m) {
   failure_ = what + at;
 }
 
-void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due_m) {
+void FrameWriter::frame(const World& w, const Tool& tool, double x_m, double due_m) {
   if (!impl_ || !failure_.empty()) return;
   const double half = 0.6 * scene_.output.view_width_m;
   const double tol = 1e-9;
@@ -167,7 +167,8 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due
   const bool want_record = re > 0 && due_m + tol >= impl_->next_record;
   if (!want_frame && !want_record) return;
   try {
-    const FrameSnapshot snap = make_snapshot(w, &sl, sl.x - half, sl.x + half);
+    const double tx = tool.pose().x_m;
+    const FrameSnapshot snap = make_snapshot(w, &tool, tx - half, tx + half);
     if (want_record) {
       impl_->recording->append(snap, x_m);
       impl_->next_record = (std::floor(due_m / re + tol) + 1) * re;

@@ -36,10 +36,10 @@ class FrameWriter {
   ~FrameWriter();
   // the interval at which frame() wants to be called (0 = never)
   double every_m() const;
-  // x_m: the slider's travel; due_m: the drive distance this call is scheduled for. A frame's
+  // x_m: the tool's travel; due_m: the drive distance this call is scheduled for. A frame's
   // PNG is written on a thread while the run goes on; a failed write (naming the file) stops the
   // pictures and is kept in failure().
-  void frame(const World& w, const Slider& s, double x_m, double due_m);
+  void frame(const World& w, const Tool& tool, double x_m, double due_m);
   // Waits until every frame handed over is on disk (a failed write goes to failure()).
   void flush();
   // flush(), closes the recording, then encodes the video (not after a failure); throws when

@@ -241,7 +241,7 @@ FeatureBenchResult run_feature_bench(const FeatureBenchOptions& opt, const Outpu
         if (c > 0) L.hooks = outputs(L.scene, opt.out_dir + "/" + specs[c].name);
         if (L.hooks.every_m > 0) {
           Live* lp = &L;
-          L.ex->set_frame_callback(L.hooks.every_m, [lp](const World& w, const Slider& sl, double x, double due) {
+          L.ex->set_frame_callback(L.hooks.every_m, [lp](const World& w, const Tool& sl, double x, double due) {
             const double w0 = wall_now(), c0 = cpu_now();
             lp->hooks.frame(w, sl, x, due);
             lp->hw += wall_now() - w0;

@@ -54,8 +54,8 @@ class Experiment {
   // short for the track, SimulationError for a blow-up.
   void prepare(const BedOptions& bed_opt, const ProgressFn& progress);
   // Frame callback: called every `every_m` of the drive point's travel (0 = never), with the
-  // slider's travel x and the drive's (the exact multiple of every_m the call is for).
-  using FrameFn = std::function<void(const World&, const Slider&, double x_m, double drive_x_m)>;
+  // tool, its travel x and the drive's (the exact multiple of every_m the call is for).
+  using FrameFn = std::function<void(const World&, const Tool&, double x_m, double drive_x_m)>;
   void set_frame_callback(double every_m, FrameFn fn) {
     frame_every_m_ = every_m;
     on_frame_ = std::move(fn);
@@ -76,6 +76,9 @@ class Experiment {
   static std::unique_ptr<Experiment> resume(const Scene& s, const std::string& path, nlohmann::json* header = nullptr);
 
   World& world() { return *world_; }
+  // The tool, as everything downstream of the step reads it (snapshots, energy, queries).
+  Tool& tool() { return *slider_; }
+  // The slider itself, for what is the slider experiment's own (its drive, pose and probes).
   Slider& slider() { return *slider_; }
   const BedInfo& bed() const { return bed_; }
   double y0() const { return y0_; }
