@@ -89,17 +89,12 @@ add_library(sandslider_app STATIC ${APP_SOURCES})
 target_link_libraries(sandslider_app PUBLIC sandslider_render sandslider_bench CLI11::CLI11 PkgConfig::PLPLOT
                       PkgConfig::READLINE)
 add_executable(sandslider ${CMAKE_SOURCE_DIR}/app/main.cpp)
-# Contact laws register themselves from their own files: link the physics archive whole so
-# that no law is dropped by the linker.
+# Contact laws are an explicit list (physics/laws/contact_law.cpp), so the physics archive links
+# like any other. The old name stays for tests/fuzz/CMakeLists.txt: a plain link now.
 function(sandslider_link_physics_whole target)
   target_link_libraries(${target} PRIVATE sandslider_physics)
-  if(TARGET sandslider_physics AND NOT SANDSLIDER_physics_SCOPE STREQUAL "INTERFACE")
-    target_link_options(${target} PRIVATE
-      "LINKER:--whole-archive,$<TARGET_FILE:sandslider_physics>,--no-whole-archive")
-  endif()
 endfunction()
 target_link_libraries(sandslider PRIVATE sandslider_app)
-sandslider_link_physics_whole(sandslider)
 # The viewer's page (app/web/*) compiled into the binary, so that `sandslider serve` works from an
 # installed or moved binary with no source tree and no network.
 file(GLOB WEB_ASSETS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/web/*)

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "physics/laws/cundall_strack.h"
+#include "physics/laws/contact_law.h"
 #include "physics/tools/slider.h"
 #include "physics/engine/world.h"
 
@@ -11,52 +11,14 @@ namespace ss {
 
 namespace {
 
-struct ContactTerms {
-  double elastic = 0;    // 1/2 k_N overlap^2 + 1/2 k_T |s|^2
-  double elastic_t = 0;  // the tangential and rolling springs' part, 1/2 k_T (|s|^2 + s_r^2)
-  double power = 0;      // eta_n v_n^2 - F_t . v_t (see energy.h)
-};
-
-// One touching contact of the Cundall-Strack law (the arithmetic of cundall_strack.cpp, read-only):
-// del = x_i - x_j, vr = v_i - v_j, radj = 0 for a plane wall.
-ContactTerms contact_terms(double dx, double dy, double radi, double radj, double vrx, double vry, double wi,
-                           double wj, const PairHistory& h, double kn, double kt, double mu, double mur) {
-  ContactTerms t;
-  const double rsq = dx * dx + dy * dy;
-  const double r = std::sqrt(rsq);
-  const double overlap = radi + radj - r;
-  t.elastic_t = 0.5 * kt * (h.sx * h.sx + h.sy * h.sy + h.sr * h.sr);
-  t.elastic = 0.5 * kn * overlap * overlap + t.elastic_t;
-  const double rinv = 1.0 / r, rsqinv = 1.0 / rsq;
-  const double vnnr = vrx * dx + vry * dy;
-  const double vt1 = vrx - dx * vnnr * rsqinv, vt2 = vry - dy * vnnr * rsqinv;
-  const double wr3 = (radi * wi + radj * wj) * rinv;
-  const double vtr1 = vt1 + dy * wr3, vtr2 = vt2 - dx * wr3;
-  // normal dashpot: force -eta_n v_n along del, power eta_n v_n^2
-  t.power = h.eta_n * vnnr * vnnr * rsqinv;
-  // tangential force (spring + dashpot, on the Coulomb cone if beyond it) against the slip. Its
-  // power is the tangential dissipation plus the rate of change of the spring's energy; the
-  // account subtracts the latter from states (a contact on the cone is not told apart from a
-  // sticking one reliably from the state alone: its stored spring sits on the cone).
-  const double ccel = kn * overlap * rinv - h.eta_n * vnnr * rsqinv;
-  const double fnmax = mu * std::fabs(ccel * r);
-  double fs1 = -(kt * h.sx + h.eta_t * vtr1), fs2 = -(kt * h.sy + h.eta_t * vtr2);
-  const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2);
-  if (fs > fnmax) {
-    const double ratio = fs > 0 ? fnmax / fs : 0.0;
-    fs1 *= ratio;
-    fs2 *= ratio;
-  }
-  t.power -= fs1 * vtr1 + fs2 * vtr2;
-  if (mur > 0.0) {
-    // rolling resistance: the law's own torque M on i (-M on j) with its spring left as it is
-    // (dt = 0), power M (w_i - w_j)
-    double sr = h.sr, roll = 0.0;
-    CundallStrackRolling::rolling<false, false>(radi, radj, wi, wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur,
-                                                std::fabs(ccel * r), 0.0, sr, roll);
-    t.power -= roll * (wi - wj);
-  }
-  return t;
+// One touching pair, as the law gives it (PairEnergy): del = x_i - x_j, vr = v_i - v_j, radj = 0
+// for a plane wall.
+PairEnergy contact_terms(const ContactLaw& law, double dx, double dy, double radi, double radj, double vrx,
+                         double vry, double wi, double wj, const PairHistory& h) {
+  const PairInput in{dx, dy, dx * dx + dy * dy, radi, radj, vrx, vry, wi, wj, 0.0};
+  PairEnergy e;
+  law.pair_energy(in, h, e);
+  return e;
 }
 
 // Visits every touching contact: f(terms).
@@ -64,13 +26,13 @@ template <class F>
 void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&& f) {
   const GrainState& g = w.grains;
   const Scene& sc = w.scene();
-  const double kn = sc.contact.kn_N_per_m, kt = sc.contact.kt_over_kn * kn, mu = sc.contact.friction;
-  const double mur = sc.contact.rolling_friction;
+  // the laws of the run: the grains' (contact.friction), a tool's (its own mu)
+  const auto law = make_contact_law(sc.contact, sc.contact.friction);
   auto grain_pair = [&](uint32_t i, uint32_t j, const PairHistory& h) {
     const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j];
     const double rs = g.r[i] + g.r[j];
     if (dx * dx + dy * dy >= rs * rs) return;
-    f(contact_terms(dx, dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], h, kn, kt, mu, mur));
+    f(contact_terms(*law, dx, dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.w[i], g.w[j], h));
   };
   if (all_grain_pairs) {
     // list and set-aside pairs alike (states at the start and the end)
@@ -89,12 +51,12 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
         if (!h.touching) continue;
         const double dx = g.x[i] - xw;
         if (std::fabs(dx) >= g.r[i]) continue;
-        f(contact_terms(dx, 0.0, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, h, kn, kt, mu, mur));
+        f(contact_terms(*law, dx, 0.0, g.r[i], 0.0, g.vx[i], g.vy[i], g.w[i], 0.0, h));
       }
     }
   }
   if (sl) {
-    const double mus = sc.slider.friction;
+    const auto slider_law = make_contact_law(sc.contact, sc.slider.friction);
     for (const auto& p : sl->pairs()) {
       if (!p.h.touching) continue;
       double dxw, dyw, vdx, vdy;
@@ -104,7 +66,7 @@ void for_each_contact(const World& w, const Slider* sl, bool all_grain_pairs, F&
       const double dx = g.x[i] - dxw, dy = g.y[i] - dyw;
       if (dx * dx + dy * dy >= (g.r[i] + rk) * (g.r[i] + rk)) continue;
       sl->disk_velocity(p.disk, vdx, vdy);
-      f(contact_terms(dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h, kn, kt, mus, mur));
+      f(contact_terms(*slider_law, dx, dy, g.r[i], rk, g.vx[i] - vdx, g.vy[i] - vdy, g.w[i], sl->omega, p.h));
     }
   }
 }
@@ -129,7 +91,7 @@ EnergyState energy_state(const World& w, const Slider* s) {
     const double ycom = s->y + std::sin(s->theta) * s->com_bx();
     e.potential_J += s->mass() * w.gravity() * ycom;
   }
-  for_each_contact(w, s, true, [&](const ContactTerms& t) {
+  for_each_contact(w, s, true, [&](const PairEnergy& t) {
     e.elastic_J += t.elastic;
     e.elastic_t_J += t.elastic_t;
   });
@@ -138,7 +100,7 @@ EnergyState energy_state(const World& w, const Slider* s) {
 
 double dissipation_power(const World& w, const Slider* s) {
   double p = 0;
-  for_each_contact(w, s, false, [&](const ContactTerms& t) { p += t.power; });
+  for_each_contact(w, s, false, [&](const PairEnergy& t) { p += t.power; });
   return p;
 }
 
@@ -161,7 +123,7 @@ void EnergyAccount::note_freeze_zone(const World& w) {
 void EnergyAccount::begin(const World& w, const Slider* s) {
   start_ = energy_state(w, s);
   drive_work_ = dissipated_ = window_loss_ = 0;
-  tally_ = w.scene().contact.law == "cundall_strack";
+  tally_ = w.grain_law().has_energy();  // the dissipation tally needs the law's energy()
   last_power_ = tally_ ? dissipation_power(w, s) : 0.0;
   last_pull_ = s ? s->pull_force_N : 0.0;
   last_push_x_ = s ? s->push_x() : 0.0;

@@ -27,9 +27,9 @@
 // plus the small parts neither term covers (the normal springs' work integrated by the step, the
 // tangential springs projected onto a turning tangent line, springs erased when a contact opens).
 //
-// The dissipation terms follow the Cundall-Strack law (physics/laws/cundall_strack.cpp, LAMMPS
-// gran/hooke/history); for another law the tally is not available (tally_available = false) and
-// only the residual is reported. The account reads the state and never changes it: a run with
+// The elastic and dissipation terms of each contact are the law's own (its energy(), e.g.
+// physics/laws/cundall_strack.h); for a law without one the tally is not available
+// (tally_available = false) and only the residual is reported. The account reads the state and never changes it: a run with
 // the account on is bitwise the run without it.
 #pragma once
 

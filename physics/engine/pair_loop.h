@@ -16,6 +16,7 @@
 #pragma once
 
 #include <algorithm>
+#include <concepts>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -300,6 +301,15 @@ void pair_loop(const Law& law, GrainState& g, NeighborList& nl, double dt, Force
   pair_loop_entries(law, g, nl, dt, st, 0, nl.j.size(), b);
 }
 
+// A law may give the energy account the terms of one touching pair:
+//   PairEnergy energy(const PairInput& in, const PairHistory& h) const;
+template <class Law>
+concept LawHasEnergy = requires(const Law& l, const PairInput& in, const PairHistory& h) {
+  { l.energy(in, h) } -> std::same_as<PairEnergy>;
+};
+
+// The law as the world holds it. A law gives begin/force/end and
+//   double contact_time(double meff, double radi, double radj) const;
 template <class Law>
 class LawAdapter final : public ContactLaw {
  public:
@@ -322,6 +332,18 @@ class LawAdapter final : public ContactLaw {
     if (!h.touching) law_.begin(in, h);
     return law_.force(in, h, dt);
   }
+  double contact_time(double meff, double radi, double radj) const override {
+    return law_.contact_time(meff, radi, radj);
+  }
+  bool pair_energy(const PairInput& in, const PairHistory& h, PairEnergy& e) const override {
+    if constexpr (LawHasEnergy<Law>) {
+      e = law_.energy(in, h);
+      return true;
+    } else {
+      return false;
+    }
+  }
+  bool has_energy() const override { return LawHasEnergy<Law>; }
   const Law& law() const { return law_; }
 
  private:

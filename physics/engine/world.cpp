@@ -197,7 +197,7 @@ World::World(const Scene& scene) : scene_(scene) {
     r_max_ = std::max(r_max_, 0.5 * scene_.slider.disk_diameter_ratio * gp.diameter_m);
   // The stiffest pair is two of the smallest grains (m_eff = m_min / 2).
   const double m_min = areal_density() * M_PI * r_min * r_min;
-  tc_min_ = collision_time(scene_.contact, 0.5 * m_min);
+  tc_min_ = grain_law_->contact_time(0.5 * m_min, r_min, r_min);
   dt_ = scene_.run.dt_over_tc * tc_min_;
   neighbors.configure(0.1 * gp.diameter_m, r_max_);
   set_threads(scene_.run.threads);
@@ -501,17 +501,18 @@ EnergyBudget World::energy() const {
     e.rotational_J += g.inv_I[i] > 0 ? 0.5 * g.w[i] * g.w[i] / g.inv_I[i] : 0.0;
     e.gravitational_J += g.m[i] * gravity_ * g.y[i];
   }
-  const double kn = scene_.contact.kn_N_per_m;
-  const double kt = scene_.contact.kt_over_kn * kn;
+  // the springs of the touching grain pairs, as the law counts them (its energy())
   const auto& nl = neighbors;
   for (uint32_t i : nl.rows)
     for (uint32_t k = nl.start[i]; k < nl.start[i + 1]; ++k) {
       const uint32_t j = nl.j[k];
       const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j];
-      const double ov = g.r[i] + g.r[j] - std::sqrt(dx * dx + dy * dy);
-      if (ov > 0) e.elastic_J += 0.5 * kn * ov * ov;
-      const auto& h = nl.hist[k];
-      if (h.touching) e.elastic_J += 0.5 * kt * (h.sx * h.sx + h.sy * h.sy);
+      const double rs = g.r[i] + g.r[j];
+      if (!nl.hist[k].touching || dx * dx + dy * dy >= rs * rs) continue;
+      const PairInput in{dx, dy, dx * dx + dy * dy, g.r[i], g.r[j], g.vx[i] - g.vx[j], g.vy[i] - g.vy[j],
+                         g.w[i], g.w[j], 0.0};
+      PairEnergy pe;
+      if (grain_law_->pair_energy(in, nl.hist[k], pe)) e.elastic_J += pe.elastic;
     }
   return e;
 }

@@ -217,13 +217,15 @@ std::string bed_hash(const Scene& s) {
   os << "format=" << kStateFormatVersion << ";law=" << s.contact.law << ";d=" << s.grains.diameter_m
      << ";p=" << s.grains.polydispersity << ";rho=" << s.grains.density_kg_m3 << ";L=" << s.bed.length_m
      << ";h0=" << s.bed.thickness_m << ";floor=" << s.bed.floor_diameter_ratio << ";seed=" << s.bed.seed
-     << ";rest=" << s.bed.rest_speed_m_s << ";tmin=" << s.bed.settle_min_time_s << ";kn=" << s.contact.kn_N_per_m
-     << ";kt=" << s.contact.kt_over_kn << ";e=" << s.contact.restitution << ";gn=" << s.contact.gamma_n_per_s
-     << ";gt=" << s.contact.tangential_damping_ratio << ";mu=" << s.contact.friction << ";dt=" << s.run.dt_over_tc;
+     << ";rest=" << s.bed.rest_speed_m_s << ";tmin=" << s.bed.settle_min_time_s;
+  // the law's parameters, as the law writes them (LawSpec::bed_hash, physics/laws/contact_law.h)
+  std::string law_text, law_added;
+  law_bed_hash(s.contact, law_text, law_added);
+  os << law_text << ";dt=" << s.run.dt_over_tc;
   // added after beds were cached: only the non-default choice enters the text, so that the
   // existing hashes (half_step) stay valid
   if (s.contact.dashpot_velocity == DashpotVelocity::Predicted) os << ";dashpot=predicted";
-  if (s.contact.rolling_friction > 0.0) os << ";mur=" << s.contact.rolling_friction;
+  os << law_added;
   if (s.bed.settle_friction >= 0.0) os << ";settle_mu=" << s.bed.settle_friction;
   const uint64_t h = fnv1a(os.str());
   char buf[17];

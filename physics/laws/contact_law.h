@@ -1,16 +1,20 @@
-// Contact laws are plug-ins (in the spirit of LAMMPS pair styles and Box2D's contact listener):
-// begin (a pair starts touching: history created), force (force and torques of a touching pair
-// from its double-precision geometry and history), end (the pair opens: history erased).
-//
-// A law is a plain struct with inline begin/force/end; the pair loop is a template over it, so the
-// hot loop has no virtual call. Adding a law = one new .cpp that defines the struct and registers
-// it with SANDSLIDER_REGISTER_LAW; the stepper (world.cpp) is not touched.
+// Contact laws are plug-ins (in the spirit of LAMMPS pair styles and Box2D's contact listener).
+// A law is one file (docs/architecture.md, "Add a contact law"). It declares, in a LawSpec:
+//   - its name (scene key [contact] law) and its scene keys (LawKey: name, unit, bounds, default;
+//     registered in the scene's key table, validated, shown by `sandslider keys`);
+//   - make(): the law for one family of pairs (grain-grain and walls, or a tool's, with its mu);
+//   - optionally bed_hash(): its part of the settled bed's cache key (default: every key's value).
+// The law itself is a plain struct with inline begin/force/end, a contact_time() (which sets dt)
+// and, for the energy account, energy() of one touching pair; the pair loop is a template over
+// it (LawAdapter, physics/engine/pair_loop.h), so the hot loop has no virtual call.
+// Registration is the explicit list in contact_law.cpp (one line per law); a test or a plug-in
+// adds one more with add_contact_law() before it loads a scene.
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "physics/scene/scene.h"
@@ -53,6 +57,13 @@ struct PairForce {
   double roll = 0;     // rolling-resistance torque: tau_i += roll, tau_j -= roll (0 without it)
 };
 
+// What one touching pair holds and loses (the energy account, physics/analysis/energy.h).
+struct PairEnergy {
+  double elastic = 0;    // energy stored in the pair's springs [J]
+  double elastic_t = 0;  // the part of `elastic` in springs whose work is in `power` (tangential, rolling)
+  double power = 0;      // power the pair's forces take out of the relative motion [W]
+};
+
 // The type-erased handle the world holds. The pair loop of a law is instantiated once, in the
 // law's own file, through LawAdapter (pair_loop.h).
 struct GrainState;
@@ -75,23 +86,64 @@ class ContactLaw {
   // One pair (walls, slider disks): begin/force/end handled through `h`. Returns zero force when
   // the pair does not touch (and ends its history).
   virtual PairForce pair(const PairInput& in, PairHistory& h, double dt) const = 0;
+  // The contact time of a pair of effective mass meff and radii radi, radj (radj = 0: a wall):
+  // the world's dt is run.dt_over_tc times the shortest, that of two of the smallest grains.
+  virtual double contact_time(double meff, double radi, double radj) const = 0;
+  // The energy terms of one touching pair in the state `in`, h (read only; dt = 0, no dv).
+  // False when the law has none: the energy account then reports its residual only.
+  virtual bool pair_energy(const PairInput& in, const PairHistory& h, PairEnergy& e) const = 0;
+  virtual bool has_energy() const = 0;
 };
 
-using LawFactory = std::function<std::unique_ptr<ContactLaw>(const ContactParams&, double friction)>;
+// A scene key of a law: [contact] <name>, a number in file units (= SI: a law's keys have no
+// scale) within [lo, hi] (each end open or closed; both finite: every numeric key is bounded).
+// `field` reads it from a named field of ContactParams (Cundall-Strack's, which other code
+// reads too); without one the value lives in ContactParams::values under the key's name, which
+// law_value() reads.
+struct LawKey {
+  std::string_view name, unit, doc;
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+  bool sanity_hi = false;  // hi is a bound of sanity, not of the model (messages name lo alone)
+  double default_value = 0.0;
+  double& (*field)(ContactParams&) = nullptr;
+};
 
-// Registry of laws by name ("cundall_strack", ...). `friction` lets the slider use its own mu.
-bool register_contact_law(const std::string& name, LawFactory f);
+using LawFactory = std::unique_ptr<ContactLaw> (*)(const ContactParams&, double friction);
+
+struct LawSpec {
+  std::string_view name;  // [contact] law = "<name>"
+  std::vector<LawKey> keys;
+  // The law for one family of pairs; `friction` lets the slider use its own mu.
+  LawFactory make = nullptr;
+  // The law's part of the bed hash (physics/experiment/bed.cpp), appended to `text`; `added`
+  // takes what was added after beds were cached, written after the engine's own entries. Null:
+  // every key as ";<name>=<value>".
+  void (*bed_hash)(const ContactParams& p, std::string& text, std::string& added) = nullptr;
+};
+
+// The laws, in registration order: the explicit list of contact_law.cpp, then those added.
+const std::vector<const LawSpec*>& contact_laws();
+// Adds a law (a test's, a plug-in's) before scenes are loaded; replaces one of the same name.
+void add_contact_law(const LawSpec& spec);
+// The law of that name, or null.
+const LawSpec* find_contact_law(std::string_view name);
+// Bumped by add_contact_law(): the scene's key table is rebuilt when it changes.
+uint64_t contact_laws_generation();
+// The value of a law's key kept in ContactParams::values (its default when not set).
+double law_value(const ContactParams& p, std::string_view key);
+// The law's part of the bed hash (its bed_hash(), or the default).
+void law_bed_hash(const ContactParams& p, std::string& text, std::string& added);
+
+// The law of the scene (p.law), for a family of pairs with Coulomb coefficient `friction`.
 std::unique_ptr<ContactLaw> make_contact_law(const ContactParams& p, double friction);
 std::vector<std::string> contact_law_names();
 
-// Normal dashpot of a pair from the restitution (or LAMMPS gamma_n if given).
+// Cundall-Strack's (physics/laws/cundall_strack.cpp), used by tests and the LAMMPS bench too:
+// the normal dashpot of a pair from the restitution (or LAMMPS gamma_n if given), and the
+// collision time t_c = pi / omega_d of a pair of effective mass meff.
 double normal_damping(const ContactParams& p, double meff);
-// Collision time t_c = pi / omega_d of a pair of effective mass meff.
 double collision_time(const ContactParams& p, double meff);
 
 }  // namespace ss
 
-#define SANDSLIDER_CONCAT2(a, b) a##b
-#define SANDSLIDER_CONCAT(a, b) SANDSLIDER_CONCAT2(a, b)
-#define SANDSLIDER_REGISTER_LAW(NAME, FACTORY) \
-  static const bool SANDSLIDER_CONCAT(ss_law_registered_, __LINE__) = ::ss::register_contact_law(NAME, FACTORY)

@@ -218,6 +218,53 @@ struct CundallStrackLaw {
     return f;
   }
 
+  // The contact time t_c of the linear spring-dashpot (collision_time()), which sets dt.
+  double contact_time(double meff, double, double) const { return collision_time(p, meff); }
+
+  // The energy terms of one touching pair (the energy account, physics/analysis/energy.h), read
+  // only: its springs' energy 1/2 k_N overlap^2 + 1/2 k_T (|s|^2 + s_r^2), and the power of its
+  // dissipative forces, eta_n v_n^2 - F_t . v_t (- M_r (w_i - w_j) with rolling resistance).
+  PairEnergy energy(const PairInput& in, const PairHistory& h) const {
+    PairEnergy t;
+    const double dx = in.dx, dy = in.dy, radi = in.radi, radj = in.radj, vrx = in.vrx, vry = in.vry;
+    const double wi = in.wi, wj = in.wj;
+    const double rsq = in.rsq;
+    const double r = std::sqrt(rsq);
+    const double overlap = radi + radj - r;
+    t.elastic_t = 0.5 * kt * (h.sx * h.sx + h.sy * h.sy + h.sr * h.sr);
+    t.elastic = 0.5 * kn * overlap * overlap + t.elastic_t;
+    const double rinv = 1.0 / r, rsqinv = 1.0 / rsq;
+    const double vnnr = vrx * dx + vry * dy;
+    const double vt1 = vrx - dx * vnnr * rsqinv, vt2 = vry - dy * vnnr * rsqinv;
+    const double wr3 = (radi * wi + radj * wj) * rinv;
+    const double vtr1 = vt1 + dy * wr3, vtr2 = vt2 - dx * wr3;
+    // normal dashpot: force -eta_n v_n along del, power eta_n v_n^2
+    t.power = h.eta_n * vnnr * vnnr * rsqinv;
+    // tangential force (spring + dashpot, on the Coulomb cone if beyond it) against the slip. Its
+    // power is the tangential dissipation plus the rate of change of the spring's energy; the
+    // account subtracts the latter from states (a contact on the cone is not told apart from a
+    // sticking one reliably from the state alone: its stored spring sits on the cone).
+    const double ccel = kn * overlap * rinv - h.eta_n * vnnr * rsqinv;
+    const double fnmax = mu * std::fabs(ccel * r);
+    double fs1 = -(kt * h.sx + h.eta_t * vtr1), fs2 = -(kt * h.sy + h.eta_t * vtr2);
+    const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2);
+    if (fs > fnmax) {
+      const double ratio = fs > 0 ? fnmax / fs : 0.0;
+      fs1 *= ratio;
+      fs2 *= ratio;
+    }
+    t.power -= fs1 * vtr1 + fs2 * vtr2;
+    if (mur > 0.0) {
+      // rolling resistance: the law's own torque M on i (-M on j) with its spring left as it is
+      // (dt = 0), power M (w_i - w_j)
+      double sr = h.sr, roll = 0.0;
+      rolling<false, false>(radi, radj, wi, wj, 0.0, 0.0, h.sr, h.eta_t, kt, mur, std::fabs(ccel * r), 0.0, sr,
+                            roll);
+      t.power -= roll * (wi - wj);
+    }
+    return t;
+  }
+
   // What force_lanes() keeps of core() in the block's scratch for the lanes near the cone, so
   // that their cap needs no second core().
   enum Kept { kCcel, kRinv, kFs1, kFs2, kFsq, kFnmax, kVdt1, kVdt2, kShrmag2, kFrc, kVrd, kKept };
@@ -330,5 +377,8 @@ struct CundallStrackLaw {
 
 using CundallStrack = CundallStrackLaw<false>;
 using CundallStrackRolling = CundallStrackLaw<true>;
+
+// The law's declaration (its keys, its factory, its part of the bed hash): cundall_strack.cpp.
+const LawSpec& cundall_strack_law();
 
 }  // namespace ss

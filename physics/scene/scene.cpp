@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include "physics/io/file_read.h"
+#include "physics/laws/contact_law.h"
 
 #include <algorithm>
 #include <cctype>
@@ -201,6 +202,15 @@ struct KeyDef {
   std::string (*extra)(double) = nullptr;     // Float: further check in file units, "" = fine
   bool nonempty = false;                      // String: "" refused
   std::string_view default_doc;               // shown instead of the computed default
+  const LawKey* law_key = nullptr;            // a contact law's key (Float, its value in law_ref())
+  std::string_view law;                       // ... declared by this law
+
+  // A Float's value in the scene.
+  double& ref(Scene& s) const {
+    if (f) return f(s);
+    if (law_key->field) return law_key->field(s.contact);
+    return s.contact.values.try_emplace(std::string(name), law_key->default_value).first->second;
+  }
 
   std::string full() const { return std::string(section) + "." + std::string(name); }
   std::string shown() const { return "[" + std::string(section) + "] " + std::string(name); }
@@ -287,7 +297,7 @@ std::string settle_friction_check(double v) {
   return {};
 }
 
-const std::vector<KeyDef>& registry() {
+const std::vector<KeyDef>& core_keys() {
   static const std::vector<KeyDef> keys = {
       S("scene", "name", "name used in outputs and frame metadata",
         [](Scene& s) -> std::string& { return s.name; }, false, "file stem"),
@@ -328,26 +338,6 @@ const std::vector<KeyDef>& registry() {
 
       S("contact", "law", "contact-law plug-in", [](Scene& s) -> std::string& { return s.contact.law; },
         true),
-      F("contact", "kn_N_per_m", "N/m", 1, gt(0, 1e12), "normal spring stiffness k_N",
-        [](Scene& s) -> double& { return s.contact.kn_N_per_m; }),
-      F("contact", "kt_over_kn", "", 1, ge(0, 10), "tangential stiffness ratio k_T / k_N",
-        [](Scene& s) -> double& { return s.contact.kt_over_kn; }),
-      F("contact", "restitution", "", 1, open_closed(0, 1),
-        "normal restitution e_n of a pair (sets the normal dashpot)",
-        [](Scene& s) -> double& { return s.contact.restitution; }),
-      F("contact", "gamma_n_per_s", "1/s", 1, ge(0, 1e12),
-        "if > 0: LAMMPS-style damping eta_n = gamma_n m_eff instead of restitution",
-        [](Scene& s) -> double& { return s.contact.gamma_n_per_s; }),
-      F("contact", "tangential_damping_ratio", "", 1, ge(0, 10),
-        "tangential / normal damping eta_t / eta_n (LAMMPS gran/hooke: 0.5)",
-        [](Scene& s) -> double& { return s.contact.tangential_damping_ratio; }),
-      F("contact", "friction", "", 1, ge(0, 10), "Coulomb coefficient mu (grain-grain, grain-floor)",
-        [](Scene& s) -> double& { return s.contact.friction; }),
-      F("contact", "rolling_friction", "", 1, ge(0, 10),
-        "rolling resistance mu_r (an addition to the paper's model; 0 = none): a torque up to mu_r R_r |F_n| "
-        "against the relative rotation of a pair, R_r = r_i r_j / (r_i + r_j) (r_i at a wall), from a rolling "
-        "spring with k_T and eta_t",
-        [](Scene& s) -> double& { return s.contact.rolling_friction; }),
       E("contact", "dashpot_velocity",
         "velocity the dashpots see: half_step (v(n+1/2), as LAMMPS; restitution error first order in dt) "
         "or predicted (v(n+1/2) + dt/2 a(n); second order; needs run.dt_over_tc <= 0.12)",
@@ -476,6 +466,45 @@ const std::vector<KeyDef>& registry() {
   return keys;
 }
 
+// A contact law's key as a Float of [contact] (physics/laws/contact_law.h).
+KeyDef law_key(const LawSpec& law, const LawKey& lk) {
+  KeyDef k;
+  k.section = "contact", k.name = lk.name, k.unit = lk.unit, k.kind = Kind::Float, k.doc = lk.doc;
+  k.range = {lk.lo, lk.hi, lk.lo_open, lk.hi_open, lk.sanity_hi};
+  k.law_key = &lk, k.law = law.name;
+  return k;
+}
+
+// The core keys with the keys of every registered law after [contact] law, in the laws' order
+// (a key two laws share, such as a wrapper's, once). Rebuilt when a law is added; a load holds
+// pointers into it, so laws are added before scenes are loaded.
+const std::vector<KeyDef>& registry() {
+  static std::vector<KeyDef> keys;
+  static uint64_t generation = ~uint64_t{0};
+  if (generation == contact_laws_generation()) return keys;
+  keys.clear();
+  for (const KeyDef& k : core_keys()) {
+    keys.push_back(k);
+    if (k.section != "contact" || k.name != "law") continue;
+    for (const LawSpec* law : contact_laws())
+      for (const LawKey& lk : law->keys)
+        if (std::none_of(keys.begin(), keys.end(),
+                         [&](const KeyDef& d) { return d.section == "contact" && d.name == lk.name; }))
+          keys.push_back(law_key(*law, lk));
+  }
+  generation = contact_laws_generation();
+  return keys;
+}
+
+// Whether `law` declares the [contact] key `name`.
+bool law_declares(std::string_view law, std::string_view name) {
+  const LawSpec* l = find_contact_law(law);
+  if (!l) return false;
+  for (const LawKey& k : l->keys)
+    if (k.name == name) return true;
+  return false;
+}
+
 std::vector<std::string_view> sections() {
   std::vector<std::string_view> out;
   for (const auto& k : registry())
@@ -544,7 +573,7 @@ std::string choices_text(std::span<const std::string_view> choices, std::string_
 // A key's current value in file units, as TOML text.
 std::string value_text(const KeyDef& k, Scene& s) {
   switch (k.kind) {
-    case Kind::Float: return fmt_num(k.f(s) / k.scale, 10);
+    case Kind::Float: return fmt_num(k.ref(s) / k.scale, 10);
     case Kind::Int: return std::to_string(k.i(s));
     case Kind::Bool: return k.b(s) ? "true" : "false";
     case Kind::String: return quote(k.s(s));
@@ -617,7 +646,7 @@ struct Loader {
         if (k.extra)  // a specific message first (it may explain the range's bound)
           if (std::string msg = k.extra(v); !msg.empty()) fail(k, shown, msg);
         if (!k.range.contains(v)) fail(k, shown, "must be " + k.range.phrase(v) + unit_suffix(k));
-        k.f(scene) = v * k.scale;
+        k.ref(scene) = v * k.scale;
         break;
       }
       case Kind::Int: {
@@ -860,9 +889,25 @@ struct Loader {
                                               bytes_text(image) + " of memory, more than this machine's memory");
   }
 
+  // [contact] law names a registered law, and a law's key set in the scene is one of its own.
+  void check_law() {
+    const KeyDef& law = key("contact", "law");
+    if (!find_contact_law(scene.contact.law))
+      fail_now(law, "unknown contact law; known: " + [] {
+        std::string known;
+        for (const auto& n : contact_law_names()) known += (known.empty() ? "" : ", ") + quote(n);
+        return known;
+      }());
+    for (const auto& [k, src] : source)
+      if (k->law_key && src != Source::Default && !law_declares(scene.contact.law, k->name))
+        fail_now(*k, "is a key of the contact law " + quote(k->law) + ", not of [contact] law = " +
+                         quote(scene.contact.law));
+  }
+
   void cross_check() {
     Scene& s = scene;
     const double d = s.grains.diameter_m;
+    check_law();
     auto in_mm = [](double m) { return fmt_num(m / mm, 6) + " mm"; };
     const std::string d_text = "[grains] diameter_mm = " + fmt_num(d / mm, 10);
 
@@ -1039,7 +1084,7 @@ std::vector<SceneKeyDoc> scene_key_docs() {
     if (!k.default_doc.empty())
       d.default_value = std::string(k.default_doc);
     else if (k.kind == Kind::Float)
-      d.default_value = fmt_num(k.f(defaults) / k.scale, 6);
+      d.default_value = fmt_num(k.ref(defaults) / k.scale, 6);
     else
       d.default_value = value_text(k, defaults);
     d.description = std::string(k.doc);

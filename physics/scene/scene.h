@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <stdexcept>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct ContactParams {
   double friction = 0.8;                 // Coulomb coefficient mu (grain-grain, grain-floor)
   double rolling_friction = 0.0;         // rolling resistance mu_r (an addition; 0 = none)
   DashpotVelocity dashpot_velocity = DashpotVelocity::HalfStep;
+  // The keys a law declares without a field above (physics/laws/contact_law.h), by key name, as
+  // set by the scene; law_value() gives a key's default when it is not here.
+  std::map<std::string, double, std::less<>> values;
 };
 
 enum class SliderMode { Free, RotationLocked, Fixed };

@@ -25,6 +25,7 @@ struct ScalarLaw {
   void begin(const ss::PairInput& in, ss::PairHistory& h) const { cs.begin(in, h); }
   void end(ss::PairHistory& h) const { cs.end(h); }
   ss::PairForce force(const ss::PairInput& in, ss::PairHistory& h, double dt) const { return cs.force(in, h, dt); }
+  double contact_time(double meff, double ri, double rj) const { return cs.contact_time(meff, ri, rj); }
 };
 using ScalarCundallStrack = ScalarLaw<ss::CundallStrack>;
 using ScalarCundallStrackRolling = ScalarLaw<ss::CundallStrackRolling>;
@@ -41,7 +42,14 @@ std::unique_ptr<ss::ContactLaw> make_scalar_cundall_strack(const ss::ContactPara
   ScalarCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, kt, friction}};
   return std::make_unique<ss::LawAdapter<ScalarCundallStrack>>(law, "test_cundall_strack_scalar");
 }
-SANDSLIDER_REGISTER_LAW("test_cundall_strack_scalar", make_scalar_cundall_strack);
+// Registered (explicitly, once) by the tests that use it: Cundall-Strack's keys and bed hash.
+void add_scalar_law() {
+  if (ss::find_contact_law("test_cundall_strack_scalar")) return;
+  ss::LawSpec spec = ss::cundall_strack_law();
+  spec.name = "test_cundall_strack_scalar";
+  spec.make = make_scalar_cundall_strack;
+  ss::add_contact_law(spec);
+}
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
@@ -266,6 +274,7 @@ void expect_generic_path_runs_like_the_vectorized_law(ss::DashpotVelocity dashpo
   s.contact.dashpot_velocity = dashpot;
   s.contact.rolling_friction = mur;
   ss::Scene s2 = s;
+  add_scalar_law();
   s2.contact.law = "test_cundall_strack_scalar";
   ss::World a(s), b(s2);
   ASSERT_EQ(b.grain_law().name(), "test_cundall_strack_scalar");

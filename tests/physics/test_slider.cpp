@@ -129,14 +129,22 @@ struct RecordingCundallStrack {
     if (dt != 0.0 && std::fabs(in.radj - g_record.disk_r) < 1e-12) g_record.seen.push_back(in);
     return cs.force(in, h, dt);
   }
+  double contact_time(double meff, double ri, double rj) const { return cs.contact_time(meff, ri, rj); }
 };
 std::unique_ptr<ss::ContactLaw> make_recording(const ss::ContactParams& p, double friction) {
   RecordingCundallStrack law{ss::CundallStrack{p, p.kn_N_per_m, p.kt_over_kn * p.kn_N_per_m, friction}};
   return std::make_unique<ss::LawAdapter<RecordingCundallStrack>>(law, "test_recording_slider_pairs");
 }
-SANDSLIDER_REGISTER_LAW("test_recording_slider_pairs", make_recording);
+void add_recording_law() {
+  if (ss::find_contact_law("test_recording_slider_pairs")) return;
+  ss::LawSpec spec = ss::cundall_strack_law();
+  spec.name = "test_recording_slider_pairs";
+  spec.make = make_recording;
+  ss::add_contact_law(spec);
+}
 
 TEST(SliderRun, PredictedDashpotReachesTheSliderPairs) {
+  add_recording_law();
   for (const char* mode : {"predicted", "half_step"}) {
     ss::Experiment ex(scene({"contact.law=test_recording_slider_pairs", std::string("contact.dashpot_velocity=") + mode}));
     ex.prepare(cached_bed_options(), nullptr);
