@@ -20,6 +20,8 @@
 #include "app/replay.h"
 #include "app/teaching.h"
 #include "physics/analysis/coarse_grain.h"
+#include "render/frame_averages.h"
+#include "render/layer.h"
 #include "render/renderer.h"
 #include "render/video.h"
 
@@ -145,6 +147,8 @@ void run_render(const RenderArgs& a) {
   } catch (const std::invalid_argument& e) {
     fail(kUsage, e.what());
   }
+  // a layer that only recolours another (heap, speed without grains) draws nothing: say so
+  for (const auto& w : layer_warnings(opt.layers)) std::cerr << "sandslider render: warning: " << w << std::endl;
   const std::string ext = lower_ext(a.out);
   OutKind kind = OutKind::folder;
   if (ext == ".mp4") kind = OutKind::video;
@@ -210,10 +214,8 @@ void run_render(const RenderArgs& a) {
   }
 
   // time averages (streamlines, slider_forces) over every frame from the first one rendered
-  std::unique_ptr<FlowField> flow;
-  if (opt.layers.count("streamlines")) flow = std::make_unique<FlowField>(frame_flow_params(scene));
-  SliderForceProfile forces;
-  const bool averages = flow || opt.layers.count("slider_forces");
+  FrameAverages avg(opt.layers, frame_flow_params(scene));
+  const bool averages = avg.needed();
   size_t next_avg = sel.frames.empty() ? 0 : sel.frames.front();
 
   Renderer renderer;
@@ -252,15 +254,10 @@ void run_render(const RenderArgs& a) {
     FrameSnapshot f;
     try {
       if (averages)
-        for (; next_avg < k; ++next_avg) {
-          const FrameSnapshot g = rec.read(next_avg);
-          if (flow) flow->accumulate(g);
-          if (opt.layers.count("slider_forces")) forces.accumulate(g);
-        }
+        for (; next_avg < k; ++next_avg) avg.add(rec.read(next_avg));
       f = rec.read(k);
       if (averages && next_avg == k) {
-        if (flow) flow->accumulate(f);
-        if (opt.layers.count("slider_forces")) forces.accumulate(f);
+        avg.add(f);
         ++next_avg;
       }
     } catch (const RecordingError& e) {
@@ -270,7 +267,7 @@ void run_render(const RenderArgs& a) {
     }
     const double x_m = rec.info(k).travel_x_m;
     try {
-      renderer.render_into(image, f, opt, flow.get(), &forces);
+      renderer.render_into(image, f, opt, avg.flow(), avg.tool_forces());
     } catch (const BackendUnavailable& e) {
       stop(kOutput, "--gl " + a.gl + ": " + e.what());
     } catch (const std::exception& e) {
@@ -354,7 +351,7 @@ void add_render_command(CLI::App& app) {
   c->add_option("--out,-o", args->out, "a folder (PNG frames named like the run's), FILE.mp4 or FILE.png (one frame)")->required();
   c->add_option("--frames", args->frames, "N, a:b or a:b:step: frames a, a+step, ... before b (default: all)");
   c->add_option("--layers", args->layers,
-                "comma-separated: grains,slider,forces,heap,speed,streamlines,slider_forces,overlay (default: the scene's)");
+                "comma-separated: " + layer_list_text(",") + " (default: the scene's)");
   c->add_option("--camera", args->camera, "follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm (default: follow the scene's view width)");
   c->add_option("--size", args->size, "WIDTHxHEIGHT of the whole frame (default: the scene's; teaching: 4/3 as tall)");
   c->add_option("--gl", args->gl, "OpenGL backend: osmesa (default) or egl");

@@ -112,10 +112,12 @@ Scene recording_scene(const RecordingReader& rec, std::string* warning) {
   }
 }
 
-FlowFieldParams frame_flow_params(const Scene& s) {
+FlowFieldParams frame_flow_params(const Scene& s) { return frame_flow_params(s, s.output.view_width_m); }
+
+FlowFieldParams frame_flow_params(const Scene& s, double view_width_m) {
   FlowFieldParams fp;
-  fp.x_min_m = -0.55 * s.output.view_width_m;
-  fp.x_max_m = 0.55 * s.output.view_width_m;
+  fp.x_min_m = -0.55 * view_width_m;
+  fp.x_max_m = 0.55 * view_width_m;
   fp.y_min_m = 0.0;
   fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m;
   fp.cell_m = 0.5 * s.grains.diameter_m;

@@ -47,6 +47,8 @@ Scene recording_scene(const RecordingReader& rec, std::string* warning);
 // it (FrameWriter in app/run_output.cpp calls it too): 1.1 view widths wide, from the floor to
 // twice the bed.
 FlowFieldParams frame_flow_params(const Scene& s);
+// ... for a view view_width_m wide (the shell's camera)
+FlowFieldParams frame_flow_params(const Scene& s, double view_width_m);
 
 // File names for frames of a recording: frame_NNNNN.png with NNNNN = x / spacing, x the drive's
 // distance, like the run's frames (frame k at x = k * output.frames_every_mm), when every one of `frames` lies on the

@@ -15,6 +15,8 @@
 #include "physics/analysis/coarse_grain.h"
 #include "physics/io/recording.h"
 #include "physics/snapshot/snapshot_build.h"
+#include "render/frame_averages.h"
+#include "render/layer.h"
 #include "render/renderer.h"
 #include "render/video.h"
 
@@ -99,8 +101,7 @@ struct FrameWriter::Impl {
   std::unique_ptr<Renderer> renderer;
   RenderOptions opt;
   Image image;
-  std::unique_ptr<FlowField> flow;
-  SliderForceProfile forces;
+  FrameAverages averages;
   std::unique_ptr<RecordingWriter> recording;
   std::unique_ptr<AsyncPngWriter> png;  // made at the first frame
   double next_frame = 0, next_record = 0;
@@ -127,7 +128,8 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   o.camera = Camera::follow(s.output.view_width_m);
   o.backend = parse_backend(s.output.gl);
   o.validate();
-  if (o.layers.count("streamlines")) impl_->flow = std::make_unique<FlowField>(frame_flow_params(s));
+  impl_->averages.reset(o.layers, frame_flow_params(s));
+  for (const auto& w : layer_warnings(o.layers)) std::fprintf(stderr, "sandslider: warning: %s\n", w.c_str());
   if (s.output.frames_every_m > 0) make_out_dir(out_ + "/frames");
   if (s.output.recording_every_m > 0) {
     // a resumed run records into a file of its own: what the run and earlier resumes recorded
@@ -174,10 +176,10 @@ void FrameWriter::frame(const World& w, const Slider& sl, double x_m, double due
     }
     if (!want_frame) return;
     impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
-    if (impl_->flow) impl_->flow->accumulate(snap);
-    if (impl_->opt.layers.count("slider_forces")) impl_->forces.accumulate(snap);
+    impl_->averages.add(snap);
     if (!impl_->renderer) impl_->renderer = std::make_unique<Renderer>();
-    impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->flow.get(), &impl_->forces);
+    impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->averages.flow(),
+                                 impl_->averages.tool_forces());
     Image& img = impl_->image;
     img.set_text("scene", scene_.name);
     img.set_text("time_s", std::to_string(snap.time_s));

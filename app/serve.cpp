@@ -43,6 +43,8 @@
 #include "physics/scene/scene.h"
 #include "render/colormap.h"
 #include "render/image.h"
+#include "render/frame_averages.h"
+#include "render/layer.h"
 #include "render/renderer.h"
 
 extern char** environ;
@@ -456,7 +458,10 @@ class Viewer {
     json j = src_.status();
     j["mode"] = live_ ? "live" : "recording";
     j["scene"] = scene_.name;
-    j["layers"] = layer_names();
+    j["layers"] = layer_list();  // the render layers, in their table's order (render/layers/registry.cpp)
+    json notes = json::object();
+    for (const LayerInfo* l : layer_table()) notes[std::string(l->name)] = std::string(l->summary);
+    j["layer_notes"] = notes;
     j["default_layers"] = scene_.output.layers;
     j["colour_maps"] = colormap_names();
     j["width_px"] = default_w_;
@@ -511,20 +516,14 @@ class Viewer {
     const FrameSnapshot f = src_.read(k);
     const RecordingFrameInfo fi = src_.info(k);
     // the time averages over the frames up to this one (at most kAverageFrames)
-    std::unique_ptr<FlowField> flow;
-    SliderForceProfile forces;
-    if (o.layers.count("streamlines") || o.layers.count("slider_forces")) {
-      if (o.layers.count("streamlines")) flow = std::make_unique<FlowField>(frame_flow_params(scene_));
-      for (size_t q = k + 1 > kAverageFrames ? k + 1 - kAverageFrames : 0; q <= k; ++q) {
-        const FrameSnapshot g = q == k ? f : src_.read(q);
-        if (flow) flow->accumulate(g);
-        if (o.layers.count("slider_forces")) forces.accumulate(g);
-      }
-    }
+    FrameAverages avg(o.layers, frame_flow_params(scene_));
+    if (avg.needed())
+      for (size_t q = k + 1 > kAverageFrames ? k + 1 - kAverageFrames : 0; q <= k; ++q)
+        avg.add(q == k ? f : src_.read(q));
     FrameLayout layout;
     std::vector<uint8_t> png;
     render_.run([&](Renderer& renderer) {  // one offscreen context, one frame at a time
-      renderer.render_into(image_, f, o, flow.get(), &forces, &layout);
+      renderer.render_into(image_, f, o, avg.flow(), avg.tool_forces(), &layout);
       image_.text.clear();
       image_.set_text("scene", scene_.name);
       image_.set_text("frame", std::to_string(k));

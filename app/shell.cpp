@@ -68,8 +68,7 @@ void Shell::Impl::reset_view() {
 }
 
 void Shell::Impl::reset_averages() {
-  flow.reset();
-  slider_avg.clear();
+  averages = FrameAverages();
   averaged_key.clear();
 }
 

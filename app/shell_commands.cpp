@@ -75,8 +75,7 @@ const std::vector<CommandDoc>& command_docs() {
       {"next", "next", "recording: the next frame; scene: the current state"},
       {"previous", "previous", "recording: the previous frame; scene: the current state"},
       {"layers", "layers [on|off NAME...]",
-       "list the render layers, or turn some on or off (grains slider forces heap speed streamlines "
-       "slider_forces overlay)"},
+       "list the render layers, or turn some on or off (" + layer_list_text(" ") + ")"},
       {"camera", "camera [follow W_mm [DX_mm] | fixed X0 X1 Y0 Y1]",
        "a view W mm wide following the slider (DX: offset of its centre), or a fixed box in mm fitted to the image"},
       {"pick", "pick X_mm Y_mm",
@@ -240,7 +239,7 @@ std::vector<std::string> Shell::words_after(const std::string& command, size_t i
   const std::string c = canonical(command);
   if (c == "layers" || c == "layer") {
     if (idx == 1) return {"on", "off"};
-    return std::vector<std::string>(layer_names().begin(), layer_names().end());
+    return layer_list();
   }
   if (idx == 1) {
     if (c == "camera") return {"follow", "fixed"};

@@ -33,7 +33,10 @@
 #include "physics/io/recording.h"
 #include "physics/snapshot/snapshot_build.h"
 #include "physics/io/state_io.h"
+#include "app/replay.h"
+#include "render/frame_averages.h"
 #include "render/image.h"
+#include "render/layer.h"
 #include "render/renderer.h"
 #include "render/video.h"
 
@@ -123,9 +126,8 @@ struct Shell::Impl {
   double box[4] = {0, 0, 0, 0};  // fixed: x0 x1 y0 y1 [m]
   Renderer renderer;
   Image image;
-  std::unique_ptr<FlowField> flow;
-  SliderForceProfile slider_avg;
-  std::string averaged_key;  // the frame last added to the averages
+  FrameAverages averages;    // streamlines, slider_forces: over the frames shown since a reset
+  std::string averaged_key;  // the frame last added to the averages ("" after a reset)
 
   // the video being recorded (record start .. stop)
   std::unique_ptr<VideoWriter> video;

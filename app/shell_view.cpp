@@ -46,25 +46,13 @@ FrameLayout Shell::Impl::render_current() {
   const RenderOptions o = render_options();
   const std::string key = frame_key();
   if (key != averaged_key) {
-    if (layers.count("streamlines")) {
-      if (!flow) {
-        FlowFieldParams fp;
-        const Scene& s = scene;
-        fp.x_min_m = -0.55 * follow_w;
-        fp.x_max_m = 0.55 * follow_w;
-        fp.y_min_m = 0.0;
-        fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m;
-        fp.cell_m = 0.5 * s.grains.diameter_m;
-        fp.kernel_width_m = 0.5 * s.grains.diameter_m;
-        flow = std::make_unique<FlowField>(fp);
-      }
-      flow->accumulate(f);
-    }
-    if (layers.count("slider_forces")) slider_avg.accumulate(f);
+    // the averages start at the first frame shown after a reset (reset_averages)
+    if (averaged_key.empty()) averages.reset(layers, frame_flow_params(scene, follow_w));
+    averages.add(f);
     averaged_key = key;
   }
   FrameLayout layout;
-  renderer.render_into(image, f, o, flow.get(), &slider_avg, &layout);
+  renderer.render_into(image, f, o, averages.flow(), averages.tool_forces(), &layout);
   image.set_text("scene", scene.name);
   image.set_text("time_s", std::to_string(f.time_s));
   const double x = travel_m();
@@ -151,7 +139,7 @@ void Shell::Impl::cmd_next(const Words& a, int dir) {
 
 void Shell::Impl::cmd_layers(const Words& a) {
   need_loaded();
-  std::vector<std::string> names(layer_names().begin(), layer_names().end());
+  const std::vector<std::string>& names = layer_list();
   if (a.w.size() == 1) {
     std::set<std::string> off;
     for (const auto& n : names)
@@ -161,19 +149,20 @@ void Shell::Impl::cmd_layers(const Words& a) {
   }
   const std::string& mode = a.w[1];
   if ((mode != "on" && mode != "off") || a.w.size() < 3)
-    usage("layers: usage: layers [on|off NAME...] (layers: grains slider forces heap speed streamlines slider_forces overlay)");
+    usage("layers: usage: layers [on|off NAME...] (layers: " + layer_list_text(" ") + ")");
   for (size_t i = 2; i < a.w.size(); ++i)
     if (!layer_names().count(a.w[i])) {
       const std::string c = closest(a.w[i], names);
       bad("layers: unknown layer '" + a.w[i] + "'" + (c.empty() ? "" : " (did you mean " + c + "?)") +
-          "; layers: grains slider forces heap speed streamlines slider_forces overlay");
+          "; layers: " + layer_list_text(" "));
     }
   for (size_t i = 2; i < a.w.size(); ++i) {
     if (mode == "on") layers.insert(a.w[i]);
     else layers.erase(a.w[i]);
-    if (a.w[i] == "streamlines" || a.w[i] == "slider_forces") reset_averages();
+    if (const LayerInfo* l = find_layer(a.w[i]); l && l->averages) reset_averages();
   }
   say("layers on: " + join(layers));
+  for (const auto& w : layer_warnings(layers)) say("warning: " + w);
 }
 
 std::string Shell::Impl::camera_text() const {

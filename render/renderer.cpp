@@ -10,15 +10,10 @@
 #include <vector>
 
 #include "render/colormap.h"
+#include "render/layer.h"
 #include "render/text.h"
 
 namespace ss {
-
-const std::set<std::string>& layer_names() {
-  static const std::set<std::string> names = {"grains", "slider", "forces", "heap", "speed",
-                                              "streamlines", "slider_forces", "overlay"};
-  return names;
-}
 
 void RenderOptions::validate() const {
   for (const auto& l : layers)
@@ -44,30 +39,6 @@ using clock_type = std::chrono::steady_clock;
 double ms_since(clock_type::time_point t0) {
   return std::chrono::duration<double, std::milli>(clock_type::now() - t0).count();
 }
-
-// ------------------------------------------------------------------ instance formats
-struct DiskInst {
-  float cx, cy, r, outline;
-  Rgba fill, line;
-};
-struct SegInst {
-  float x0, y0, x1, y1;
-  float hw, kind, head_len, head_hw;
-  Rgba col;
-};
-struct QuadInst {
-  float x0, y0, x1, y1;
-  float u0, v0, u1, v1;
-  Rgba col;
-  float mode;  // 0: coverage mask (R) x colour; 1: RGBA texture x colour
-};
-enum SegKind { kRound = 0, kButt = 1, kArrow = 2 };
-
-struct Command {
-  int type;       // program, see Renderer::Impl
-  size_t first, count;
-  unsigned texture;  // quads only
-};
 
 // ------------------------------------------------------------------ shaders
 const char* kDiskVS = R"(#version 330 core
@@ -219,46 +190,18 @@ std::string fmt(const char* f, double v) {
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
 }
-// Short number for a legend: 3 significant digits, no trailing zeros.
-std::string num(double v) { return fmt("%.3g", v); }
-
-// The largest of 1, 2, 5 x 10^k not above v.
-double nice_floor(double v) {
-  if (!(v > 0)) return 0;
-  const double e = std::pow(10.0, std::floor(std::log10(v)));
-  const double m = v / e;
-  return (m >= 5 ? 5 : m >= 2 ? 2 : 1) * e;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = static_cast<size_t>(q * (v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
-
-const Rgba kGrain{208, 202, 190, 255};
-const Rgba kGrainRim{150, 144, 132, 255};
-const Rgba kFloor{105, 105, 110, 255};
-const Rgba kFloorRim{70, 70, 75, 255};
-const Rgba kHeap{220, 30, 30, 255};
-const Rgba kSlider{80, 88, 104, 255};
-const Rgba kSliderRim{40, 44, 54, 255};
-const Rgba kChain{0, 0, 0, 255};
-const Rgba kArrowCol{25, 80, 225, 255};
-const Rgba kText{0, 0, 0, 255};
-const Rgba kPanel{255, 255, 255, 215};
 
 }  // namespace
 
 // ------------------------------------------------------------------ Impl
 struct Renderer::Impl {
-  // Programs: 0 disk quads, 1 segment quads, 2 textured quads; one instance array each.
+  // Programs: 0 disk quads, 1 segment quads, 2 textured quads; one instance array each
+  // (DrawType, render/draw_list.h).
   // (Not point sprites: their bounding squares cover more pixels, which costs on llvmpipe.)
   // kRoundSeg: round-capped segments (force chains, streamlines) with a shader of their own,
   // the same arithmetic as kSegQuad's round branch (same pixels, checked) without the butt and
   // arrow branches, which llvmpipe evaluates for every fragment in masked lanes.
-  enum { kDiskQuad = 0, kSegQuad = 1, kTexQuad = 2, kRoundSeg = 3, kPrograms = 4 };
+  enum { kPrograms = kDrawTypes };
   std::unique_ptr<OffscreenContext> ctx;
   unsigned prog[kPrograms] = {}, vao[kPrograms] = {}, vbo[3] = {};
   int u_view[kPrograms] = {-1, -1, -1, -1};
@@ -268,11 +211,10 @@ struct Renderer::Impl {
   int atlas_px = 0;
   unsigned atlas_tex = 0;
   std::map<std::string, unsigned> bar_tex;  // 256x1 colour-map textures
-  unsigned field_tex = 0;
+  std::vector<unsigned> pictures;  // the last frame's picture textures (deleted at the next)
 
-  std::vector<DiskInst> disks;
-  std::vector<SegInst> segs;
-  std::vector<QuadInst> quads;
+  std::vector<std::unique_ptr<Layer>> layers;  // one per layer_table() entry, made at first use
+  std::vector<DrawList> bands;                  // one per Depth, back to front
   // Batched vertex data: every item's attributes repeated for each of its vertices, one draw
   // call per run of one program. On llvmpipe the cost follows the triangles, not the pixels, so a
   // disk is ONE triangle circumscribing its circle, cut out by the fragment shader with analytic
@@ -300,44 +242,10 @@ struct Renderer::Impl {
     return {1, 1};
   }
   static int array_of(int type) { return type == kRoundSeg ? 1 : type; }
-  size_t array_size(int type) const {
-    const int a = array_of(type);
-    return a == 0 ? disks.size() : a == 1 ? segs.size() : quads.size();
-  }
-
-  // Command recording: consecutive items of one program (and texture) merge into one draw.
-  void record(int type, unsigned texture = 0) {
-    const size_t index = array_size(type) - 1;  // the item just appended
-    if (!cmds.empty() && cmds.back().type == type && cmds.back().texture == texture &&
-        cmds.back().first + cmds.back().count == index) {
-      ++cmds.back().count;
-      return;
-    }
-    cmds.push_back({type, index, 1, texture});
-  }
-  void disk(float cx, float cy, float r, float outline, Rgba fill, Rgba line) {
-    disks.push_back({cx, cy, r, outline, fill, line});
-    record(kDiskQuad);
-  }
-  void seg(float x0, float y0, float x1, float y1, float hw, SegKind k, Rgba c, float hl = 0, float hh = 0) {
-    segs.push_back({x0, y0, x1, y1, hw, static_cast<float>(k), hl, hh, c});
-    record(k == kRound ? kRoundSeg : kSegQuad);
-  }
-  void rect(float x0, float y0, float x1, float y1, Rgba c) {
-    const float ym = 0.5f * (y0 + y1);
-    seg(x0, ym, x1, ym, 0.5f * (y1 - y0), kButt, c);
-  }
-  void quad(unsigned tex, float x0, float y0, float x1, float y1, float u0, float v0, float u1, float v1, Rgba c, float mode) {
-    quads.push_back({x0, y0, x1, y1, u0, v0, u1, v1, c, mode});
-    record(kTexQuad, tex);
-  }
-  void text(const std::string& s, float x, float y_baseline, Rgba c) {
-    std::vector<GlyphQuad> g;
-    atlas->layout(s, x, y_baseline, g);
-    for (const auto& q : g) quad(atlas_tex, q.x0, q.y0, q.x1, q.y1, q.u0, q.v0, q.u1, q.v1, c, 0.0f);
-  }
   void set_attributes(int type, size_t base);  // attribute pointers at byte offset base
-  void flush();
+  unsigned resolve(TextureSource& t);          // the GL texture of a quad's texture source
+  void delete_texture(unsigned t);
+  void flush();  // draws the bands
 };
 
 Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
@@ -353,7 +261,8 @@ void Renderer::Impl::ensure_context(Backend b, int w, int h) {
   ctx.reset();
   atlas.reset();
   atlas_px = 0;
-  atlas_tex = field_tex = 0;
+  atlas_tex = 0;
+  pictures.clear();
   bar_tex.clear();
   tex_sizes.clear();
   ctx = OffscreenContext::create(b, w, h);
@@ -476,17 +385,69 @@ void Renderer::Impl::ensure_atlas(const std::string& font, int px) {
   atlas_tex = make_texture(atlas->atlas_width(), atlas->atlas_height(), atlas->pixels().data(), true, false);
 }
 
+unsigned Renderer::Impl::resolve(TextureSource& t) {
+  switch (t.kind) {
+    case TextureSource::font: return atlas_tex;
+    case TextureSource::colour_map: return colour_bar_texture(t.map);
+    default: {
+      const unsigned id = make_texture(t.width, t.height, t.pixels.data(), false, true);
+      pictures.push_back(id);
+      return id;
+    }
+  }
+}
+
+void Renderer::Impl::delete_texture(unsigned t) {
+  ctx->gl().DeleteTextures(1, &t);
+  for (size_t i = 0; i < tex_sizes.size(); ++i)
+    if (tex_sizes[i].first == t) {
+      tex_sizes.erase(tex_sizes.begin() + static_cast<long>(i));
+      break;
+    }
+}
+
 void Renderer::Impl::flush() {
   const GlApi& gl = ctx->gl();
   const float W = static_cast<float>(ctx->width()), H = static_cast<float>(ctx->height());
-  auto expand = [](const auto& items, auto& verts, int nv) {
-    verts.resize(items.size() * nv);
+  // The bands back to front, as one list: each item's attributes repeated for each of its
+  // vertices, the commands rebased (and merged where a band's first run continues the last one).
+  for (unsigned t : pictures) delete_texture(t);
+  pictures.clear();
+  size_t n[3] = {0, 0, 0};
+  for (const DrawList& b : bands) {
+    n[0] += b.disks.size();
+    n[1] += b.segs.size();
+    n[2] += b.quads.size();
+  }
+  disk_v.resize(n[0] * kVerts[0]);
+  seg_v.resize(n[1] * kVerts[1]);
+  quad_v.resize(n[2] * kVerts[2]);
+  cmds.clear();
+  size_t base[3] = {0, 0, 0};
+  auto expand = [](const auto& items, auto& verts, size_t first, int nv) {
     for (size_t i = 0; i < items.size(); ++i)
-      for (int k = 0; k < nv; ++k) verts[nv * i + k] = items[i];
+      for (int k = 0; k < nv; ++k) verts[nv * (first + i) + k] = items[i];
   };
-  expand(disks, disk_v, kVerts[0]);
-  expand(segs, seg_v, kVerts[1]);
-  expand(quads, quad_v, kVerts[2]);
+  for (DrawList& b : bands) {
+    expand(b.disks, disk_v, base[0], kVerts[0]);
+    expand(b.segs, seg_v, base[1], kVerts[1]);
+    expand(b.quads, quad_v, base[2], kVerts[2]);
+    std::vector<unsigned> tex(b.textures.size());
+    for (size_t q = 0; q < tex.size(); ++q) tex[q] = resolve(b.textures[q]);
+    for (Command c : b.cmds) {
+      c.first += base[array_of(c.type)];
+      if (c.type == kTexQuad) c.texture = tex[c.texture];
+      else c.texture = 0;
+      if (!cmds.empty() && cmds.back().type == c.type && cmds.back().texture == c.texture &&
+          cmds.back().first + cmds.back().count == c.first)
+        cmds.back().count += c.count;
+      else
+        cmds.push_back(c);
+    }
+    base[0] += b.disks.size();
+    base[1] += b.segs.size();
+    base[2] += b.quads.size();
+  }
   // Buffers grow and are then updated in place: re-specifying them every frame would make the
   // driver allocate (and the kernel fault in) fresh memory each time.
   auto upload = [&](int a, size_t bytes, const void* data) {
@@ -500,7 +461,7 @@ void Renderer::Impl::flush() {
   upload(0, disk_v.size() * sizeof(DiskInst), disk_v.data());
   upload(1, seg_v.size() * sizeof(SegInst), seg_v.data());
   upload(2, quad_v.size() * sizeof(QuadInst), quad_v.data());
-  const size_t need = std::max(segs.size(), quads.size());
+  const size_t need = std::max(n[1], n[2]);
   if (need > ibo_quads) {
     ibo_quads = std::max<size_t>(need + need / 2, 1024);
     std::vector<uint32_t> idx(ibo_quads * 6);
@@ -557,13 +518,10 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   opt.validate();
   const auto t_build = clock_type::now();
   const int W = opt.width, H = opt.height;
-  auto has = [&](const char* l) { return opt.layers.count(l) > 0; };
   Impl& I = *impl_;
   I.ensure_context(opt.backend, W, H);
-  I.disks.clear();
-  I.segs.clear();
-  I.quads.clear();
-  I.cmds.clear();
+  I.bands.resize(static_cast<size_t>(Depth::count));
+  for (DrawList& b : I.bands) b.clear();
 
   const size_t n = s.grain_count();
   if (s.y_m.size() != n || s.r_m.size() != n || s.vx_m_s.size() != n || s.vy_m_s.size() != n)
@@ -596,273 +554,41 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
       L.view_y0_m = ymin - 0.5 * d_mean;
     }
   }
-  const double k = L.px_per_m;
-  auto px = [&](double x) { return static_cast<float>((x - L.view_x0_m) * k); };
-  auto py = [&](double y) { return static_cast<float>(H - (y - L.view_y0_m) * k); };
-  const double vx0 = L.view_x0_m, vx1 = vx0 + L.view_width_m, vy0 = L.view_y0_m, vy1 = vy0 + L.view_height_m;
-  auto in_view = [&](double x, double y, double margin) {
-    return x > vx0 - margin && x < vx1 + margin && y > vy0 - margin && y < vy1 + margin;
+  const double vx0 = L.view_x0_m;
+
+  // ---- the layers on, in the table's order: each emits geometry into its depth band
+  Frame f(s, opt, flow, avg, L);
+  f.W = W;
+  f.H = H;
+  f.d_mean = d_mean;
+  f.k = L.px_per_m;
+  f.d_px = static_cast<float>(d_mean * f.k);
+  f.x0_ = L.view_x0_m;
+  f.y0_ = L.view_y0_m;
+  f.x1_ = L.view_x0_m + L.view_width_m;
+  f.y1_ = L.view_y0_m + L.view_height_m;
+  f.bands_ = &I.bands;
+  f.font_ = [&I](const std::string& font, int px) -> const GlyphAtlas& {
+    I.ensure_atlas(font, px);
+    return *I.atlas;
   };
-  const float d_px = static_cast<float>(d_mean * k);
-
-  // ---- flow-direction background (Fig. 8 style)
-  const bool draw_lines = has("streamlines") && flow && flow->frames() > 0;
-  double frame_dx = 0, frame_dy = 0;  // slider frame -> lab
-  if (flow && s.has_slider) {
-    frame_dx = s.slider_x_m;
-    if (flow->params().follow_y) frame_dy = s.slider_y_m;
-  }
-  if (draw_lines && opt.flow_background) {
-    const GridField g = flow->velocity_grid();
-    std::vector<Rgba> tex(static_cast<size_t>(g.nx) * g.ny);
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        const size_t q = g.index(i, j);
-        if (!g.valid[q]) { tex[q] = {255, 255, 255, 0}; continue; }
-        const double a = std::atan2(g.vy[q], g.vx[q]) / (2 * M_PI);
-        tex[q] = to_rgba8(colormap(opt.cyclic_colour_map, a), 0.85f);
-      }
-    if (I.field_tex) I.ctx->gl().DeleteTextures(1, &I.field_tex);
-    I.field_tex = I.make_texture(g.nx, g.ny, tex.data(), false, true);
-    const double h = 0.5 * g.dx_m;
-    I.quad(I.field_tex, px(g.x0_m - h + frame_dx), py(g.y_max_m() + h + frame_dy), px(g.x_max_m() + h + frame_dx),
-           py(g.y0_m - h + frame_dy), 0.0f, static_cast<float>(g.ny), static_cast<float>(g.nx), 0.0f, {255, 255, 255, 255}, 1.0f);
-  }
-
-  // ---- grains
-  const bool heap = has("heap"), speed = has("speed");
-  const double heap_thr = s.heap_speed_fraction * s.drive_speed_m_s;
-  double vmax = opt.speed_max_m_s > 0 ? opt.speed_max_m_s : s.drive_speed_m_s;
-  if (!(vmax > 0)) {
-    for (size_t g = 0; g < n; ++g) vmax = std::max(vmax, std::hypot(s.vx_m_s[g], s.vy_m_s[g]));
-    if (!(vmax > 0)) vmax = 1e-3;
-  }
-  if (has("grains")) {
-    for (size_t g = 0; g < n; ++g) {
-      const double r = s.r_m[g];
-      if (!in_view(s.x_m[g], s.y_m[g], r)) continue;
-      const bool fixed = g < s.fixed.size() && s.fixed[g];
-      Rgba fill = fixed ? kFloor : kGrain, rim = fixed ? kFloorRim : kGrainRim;
-      const double v = std::hypot(s.vx_m_s[g], s.vy_m_s[g]);
-      if (!fixed && speed) {
-        fill = to_rgba8(colormap(opt.colour_map, v / vmax));
-        rim = {static_cast<uint8_t>(fill.r * 3 / 4), static_cast<uint8_t>(fill.g * 3 / 4), static_cast<uint8_t>(fill.b * 3 / 4), 255};
-      }
-      if (!fixed && heap && v > heap_thr && heap_thr > 0) {
-        fill = kHeap;
-        rim = {160, 20, 20, 255};
-        ++L.heap_grains;
-      }
-      const float rp = static_cast<float>(r * k);
-      const float outline = opt.grain_outlines && rp > 3.0f ? 1.0f : 0.0f;
-      I.disk(px(s.x_m[g]), py(s.y_m[g]), rp, outline, fill, rim);
-    }
-  } else if (heap) {
-    for (size_t g = 0; g < n; ++g)
-      if (!(g < s.fixed.size() && s.fixed[g]) && std::hypot(s.vx_m_s[g], s.vy_m_s[g]) > heap_thr && heap_thr > 0) ++L.heap_grains;
-  }
-
-  // ---- force chains
-  if (has("forces")) {
-    auto end_of = [&](int32_t j, double& x, double& y) {
-      if (j >= 0) {
-        if (static_cast<size_t>(j) >= n) return false;
-        x = s.x_m[j]; y = s.y_m[j];
-        return true;
-      }
-      const size_t kd = static_cast<size_t>(-1 - static_cast<int64_t>(j));
-      if (kd >= s.slider_disks.size()) return false;
-      x = s.slider_disks[kd].x_m; y = s.slider_disks[kd].y_m;
-      return true;
-    };
-    double scale = opt.force_scale_N_per_px;
-    if (!(scale > 0)) {
-      std::vector<double> f;
-      for (const auto& c : s.contacts)
-        if (c.fn_N >= opt.force_threshold_N && c.fn_N > 0) f.push_back(c.fn_N);
-      const double f95 = percentile(f, 0.95);
-      scale = f95 > 0 ? f95 / std::max(0.35 * d_px, 0.5) : 1.0;
-    }
-    L.force_scale_N_per_px = scale;
-    const double margin = 2 * d_mean;
-    for (const auto& c : s.contacts) {
-      if (!(c.fn_N > 0) || c.fn_N < opt.force_threshold_N || c.i < 0 || static_cast<size_t>(c.i) >= n) continue;
-      double xj, yj;
-      if (!end_of(c.j, xj, yj)) continue;
-      const double xi = s.x_m[c.i], yi = s.y_m[c.i];
-      if (!in_view(xi, yi, margin) && !in_view(xj, yj, margin)) continue;
-      I.seg(px(xi), py(yi), px(xj), py(yj), static_cast<float>(0.5 * c.fn_N / scale), kRound, kChain);
-      ++L.chains_drawn;
-    }
-  }
-
-  // ---- slider
-  if (has("slider") && s.has_slider) {
-    for (const auto& d : s.slider_disks) {
-      if (!in_view(d.x_m, d.y_m, d.r_m)) continue;
-      const float rp = static_cast<float>(d.r_m * k);
-      I.disk(px(d.x_m), py(d.y_m), rp, rp > 3.0f ? 1.0f : 0.0f, kSlider, kSliderRim);
-    }
-  }
-
-  // ---- streamlines
-  if (draw_lines) {
-    StreamlineParams sp = opt.streamlines;
-    if (!(sp.d_sep_m > 0)) sp.d_sep_m = 2.0 * d_mean;
-    const auto lines = evenly_spaced_streamlines(flow->velocity_grid(), sp);
-    const float hw = static_cast<float>(0.5 * opt.streamline_width_px);
-    for (const auto& ln : lines) {
-      for (size_t q = 0; q + 1 < ln.size(); ++q) {
-        Rgba c = opt.flow_background ? Rgba{0, 0, 0, 255}
-                                     : to_rgba8(colormap(opt.cyclic_colour_map, ln.angle_rad[q] / (2 * M_PI)));
-        I.seg(px(ln.x_m[q] + frame_dx), py(ln.y_m[q] + frame_dy), px(ln.x_m[q + 1] + frame_dx),
-              py(ln.y_m[q + 1] + frame_dy), hw, kRound, c);
-      }
-    }
-    L.streamlines_drawn = lines.size();
-  }
-
-  // ---- time-averaged slider forces
-  double arrow_ref_N = 0;
-  if (has("slider_forces") && avg && avg->frames() > 0 && s.has_slider && avg->size() == s.slider_disks.size()) {
-    double fmax = 0;
-    for (size_t q = 0; q < avg->size(); ++q) fmax = std::max(fmax, std::hypot(avg->fx_body_N(q), avg->fy_body_N(q)));
-    double scale = opt.slider_force_scale_m_per_N;
-    if (!(scale > 0)) scale = fmax > 0 ? 4.0 * d_mean / fmax : 0.0;
-    L.slider_force_scale_m_per_N = scale;
-    const float hw = std::max(1.0f, 0.08f * d_px);
-    for (size_t q = 0; q < avg->size(); ++q) {
-      double fx, fy;
-      avg->force_lab(q, s.slider_theta_rad, fx, fy);
-      const auto& d = s.slider_disks[q];
-      const double x1 = d.x_m + fx * scale, y1 = d.y_m + fy * scale;
-      const float len = std::hypot(px(x1) - px(d.x_m), py(y1) - py(d.y_m));
-      if (len < 0.5f) continue;
-      const float hl = std::min(len * 0.5f, 4.0f * hw + 3.0f);
-      I.seg(px(d.x_m), py(d.y_m), px(x1), py(y1), hw, kArrow, kArrowCol, hl, std::min(hl * 0.6f, 2.5f * hw + 2.0f));
-    }
-    arrow_ref_N = fmax;
-  }
-
-  // ---- overlay
-  if (has("overlay")) {
-    const std::string font = opt.font_path.empty() ? kDefaultFontPath : opt.font_path;
-    const int F = opt.font_px > 0 ? opt.font_px : std::max(11, H / 45);
-    I.ensure_atlas(font, F);
-    const GlyphAtlas& A = *I.atlas;
-    const int m = std::max(4, F * 3 / 5), pad = std::max(3, F / 3), row = A.line_height() + pad;
-
-    // info text, top left
-    std::string info = "t = " + fmt("%.4f", s.time_s) + " s";
-    if (s.has_slider) info += "    x = " + fmt("%.2f", s.slider_x_m * 1e3) + " mm";
-    if (s.pressure_Pa > 0) info += "    P = " + fmt("%.1f", s.pressure_Pa) + " Pa";
-    {
-      const int w = static_cast<int>(std::ceil(A.text_width(info)));
-      L.info_text = {m, m, m + w + 2 * pad, m + A.line_height() + 2 * pad};
-      I.rect(L.info_text.x0, L.info_text.y0, L.info_text.x1, L.info_text.y1, kPanel);
-      I.text(info, m + pad, m + pad + A.ascender(), kText);
-    }
-
-    // scale bar, bottom left
-    {
-      const double target_mm = 0.18 * L.view_width_m * 1e3;
-      L.scale_bar_mm = nice_floor(target_mm);
-      const int len = static_cast<int>(std::lround(L.scale_bar_mm * 1e-3 * k));
-      const int th = std::max(3, F / 4);
-      const std::string label = num(L.scale_bar_mm) + " mm";
-      const int tw = static_cast<int>(std::ceil(A.text_width(label)));
-      const int box_w = std::max(len, tw) + 2 * pad, box_h = A.line_height() + th + 3 * pad;
-      const int bx0 = m, by1 = H - m, by0 = by1 - box_h;
-      I.rect(bx0, by0, bx0 + box_w, by1, kPanel);
-      L.scale_bar = {bx0 + pad, by1 - pad - th, bx0 + pad + len, by1 - pad};
-      I.rect(L.scale_bar.x0, L.scale_bar.y0, L.scale_bar.x1, L.scale_bar.y1, kText);
-      I.text(label, bx0 + pad + 0.5f * (len - tw), by0 + pad + A.ascender(), kText);
-    }
-
-    // legend, top right: rows of (swatch, text) and colour bars
-    struct Row {
-      int kind;  // 0 disk swatch, 1 chain swatch, 2 arrow swatch, 3 colour bar, 4 text only
-      std::string text;
-      Rgba col;
-      float size;  // chain width px / arrow length px
-      std::string map;
-      std::vector<std::pair<double, std::string>> ticks;  // colour bars: (t, label)
-    };
-    std::vector<Row> rows;
-    const int sw = 3 * F;  // swatch column width
-    if (heap)
-      rows.push_back({0, "heap: |v| > " + num(100 * s.heap_speed_fraction) + " % of v = " + num(heap_thr * 1e3) + " mm/s (" +
-                             std::to_string(L.heap_grains) + ")",
-                      kHeap, 0, "", {}});
-    if (has("forces") && L.force_scale_N_per_px > 0) {
-      // reference force: a nice number whose chain is about a third of the swatch height
-      const double fref = nice_floor(L.force_scale_N_per_px * std::max(2.0, 0.45 * F));
-      rows.push_back({1, "contact force " + num(fref) + " N (width " + num(L.force_scale_N_per_px) + " N/px)", kChain,
-                      static_cast<float>(fref / L.force_scale_N_per_px), "", {}});
-      if (opt.force_threshold_N > 0) rows.push_back({4, "chains drawn for F ≥ " + num(opt.force_threshold_N) + " N", kText, 0, "", {}});
-    }
-    if (arrow_ref_N > 0) {
-      const double ppn = L.slider_force_scale_m_per_N * k;  // px per N
-      const double fref = nice_floor(0.9 * sw / ppn);
-      rows.push_back({2, "⟨force on slider⟩ " + num(fref) + " N (" + std::to_string(avg->frames()) + " frames)", kArrowCol,
-                      static_cast<float>(fref * ppn), "", {}});
-    }
-    if (speed) {
-      rows.push_back({4, "speed |v| (mm/s)", kText, 0, "", {}});
-      Row bar{3, "", kText, 0, opt.colour_map, {}};
-      const double vmm = vmax * 1e3, step = nice_floor(vmm / 4.0);
-      for (double t = 0; t <= vmm * (1 + 1e-9) && step > 0; t += step) bar.ticks.push_back({t / vmm, num(t)});
-      rows.push_back(bar);
-      L.colour_bar_max_mm_s = vmm;
-    }
-    if (draw_lines) {
-      rows.push_back({4, "flow direction, slider frame (" + std::to_string(L.streamlines_drawn) + " lines)", kText, 0, "", {}});
-      rows.push_back({3, "", kText, 0, opt.cyclic_colour_map, {{0.0, "→"}, {0.25, "↑"}, {0.5, "←"}, {0.75, "↓"}, {1.0, "→"}}});
-    }
-    if (!rows.empty()) {
-      int text_w = 0;
-      for (const auto& r : rows)
-        if (r.kind != 3) text_w = std::max(text_w, static_cast<int>(std::ceil(A.text_width(r.text))) + (r.kind == 4 ? 0 : sw + pad));
-      const int bar_w = std::max(text_w, 10 * F), inner_w = std::max(text_w, bar_w);
-      const int bar_h = std::max(6, F * 4 / 5);
-      int total_h = pad;
-      for (const auto& r : rows) total_h += r.kind == 3 ? bar_h + A.line_height() + 2 * pad : row;
-      const int x1 = W - m, x0 = x1 - inner_w - 2 * pad, y0 = m;
-      L.legend = {x0, y0, x1, y0 + total_h};
-      I.rect(L.legend.x0, L.legend.y0, L.legend.x1, L.legend.y1, kPanel);
-      int y = y0 + pad;
-      for (const auto& r : rows) {
-        const float cy = y + 0.5f * A.line_height();
-        const int tx = x0 + pad + (r.kind == 4 || r.kind == 3 ? 0 : sw + pad);
-        if (r.kind == 0) {
-          I.disk(x0 + pad + 0.5f * sw, cy, 0.4f * A.line_height(), 1.0f, r.col, {160, 20, 20, 255});
-        } else if (r.kind == 1) {
-          I.seg(x0 + pad, cy, x0 + pad + sw, cy, 0.5f * r.size, kButt, r.col);
-        } else if (r.kind == 2) {
-          const float hw = std::max(1.0f, 0.08f * d_px), hl = std::min(r.size * 0.5f, 4.0f * hw + 3.0f);
-          I.seg(x0 + pad, cy, x0 + pad + r.size, cy, hw, kArrow, r.col, hl, std::min(hl * 0.6f, 2.5f * hw + 2.0f));
-        }
-        if (r.kind == 3) {
-          PixelRect br{x0 + pad, y, x0 + pad + bar_w, y + bar_h};
-          const unsigned tex = I.colour_bar_texture(r.map);
-          I.quad(tex, br.x0, br.y0, br.x1, br.y1, 0.5f, 0.5f, 255.5f, 0.5f, {255, 255, 255, 255}, 1.0f);
-          for (const auto& [t, label] : r.ticks) {
-            const float tx0 = br.x0 + static_cast<float>(t) * (bar_w - 1);
-            I.rect(tx0, br.y1, tx0 + 1, br.y1 + pad, kText);
-            const float lw = A.text_width(label);
-            const float lx = std::clamp(tx0 - 0.5f * lw, static_cast<float>(x0 + 1), static_cast<float>(x1 - 1) - lw);
-            I.text(label, lx, br.y1 + pad + A.ascender(), kText);
-          }
-          if (r.map == opt.colour_map && speed && L.colour_bar.empty()) L.colour_bar = br;
-          else L.direction_bar = br;
-          y += bar_h + A.line_height() + 2 * pad;
-        } else {
-          I.text(r.text, tx, y + A.ascender(), kText);
-          y += row;
-        }
-      }
-    }
-  }
+  const auto& table = layer_table();
+  if (I.layers.empty())
+    for (const LayerInfo* info : table) I.layers.push_back(info->make());
+  std::vector<size_t> on;
+  for (size_t q = 0; q < table.size(); ++q)
+    if (opt.layers.count(std::string(table[q]->name))) on.push_back(q);
+  auto by_rank = [&](int LayerInfo::*rank) {
+    std::vector<size_t> v = on;
+    std::stable_sort(v.begin(), v.end(), [&](size_t a, size_t b) { return table[a]->*rank < table[b]->*rank; });
+    return v;
+  };
+  for (size_t q : by_rank(&LayerInfo::tint_rank))
+    if (table[q]->tints) f.tints_.push_back(I.layers[q].get());
+  for (size_t q : by_rank(&LayerInfo::legend_rank)) f.legend_layers_.push_back(I.layers[q].get());
+  for (size_t q : on) I.layers[q]->begin(f);
+  for (size_t q : on) I.layers[q]->draw(f);
+  for (size_t q : on) I.layers[q]->annotate(f);
   const double build_ms = ms_since(t_build);
 
   // ---- draw

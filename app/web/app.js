@@ -333,6 +333,7 @@ function setupControls() {
   for (const name of S.info.layers) {
     const l = document.createElement('label');
     l.innerHTML = '<input type="checkbox" id="layer-' + name + '"> ' + name;
+    l.title = (S.info.layer_notes || {})[name] || '';
     box.appendChild(l);
     const cb = l.querySelector('input');
     cb.checked = S.layers.has(name);

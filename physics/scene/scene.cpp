@@ -6,6 +6,7 @@
 
 #include <toml++/toml.h>
 
+#include "physics/scene/layer_names.h"
 #include "physics/io/file_read.h"
 
 #include <algorithm>
@@ -256,8 +257,6 @@ KeyDef E(std::string_view sec, std::string_view name, std::string_view doc,
 
 constexpr double mm = 1e-3, g = 1e-3, ms = 1e-3;
 
-constexpr std::string_view kLayers[] = {"grains", "slider",        "forces",  "heap",
-                                        "speed",  "streamlines",   "slider_forces", "overlay"};
 // Index = SliderMode value.
 constexpr std::string_view kModes[] = {"free", "rotation_locked", "fixed"};
 constexpr std::string_view kGl[] = {"osmesa", "egl"};
@@ -453,7 +452,7 @@ const std::vector<KeyDef>& registry() {
 
       F("output", "frames_every_mm", "mm", mm, ge(0, 1e6), "one PNG frame per this much travel (0 = none)",
         [](Scene& s) -> double& { return s.output.frames_every_m; }),
-      SA("output", "layers", "layers drawn in frames and video", kLayers,
+      SA("output", "layers", "layers drawn in frames and video", kLayerNames,
          [](Scene& s) -> std::vector<std::string>& { return s.output.layers; }),
       I("output", "width_px", "px", ge(1, 16384), "image width (even when video = true)",
         [](Scene& s) -> int& { return s.output.width_px; }),
