@@ -8,7 +8,7 @@
 
 namespace ss {
 
-inline constexpr std::string_view kLayerNames[] = {"grains", "slider",      "forces",        "heap",
-                                                   "speed",  "streamlines", "slider_forces", "overlay"};
+inline constexpr std::string_view kLayerNames[] = {"grains",      "slider",        "forces", "heap",   "speed",
+                                                   "streamlines", "slider_forces", "grid",   "overlay"};
 
 }  // namespace ss

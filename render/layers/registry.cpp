@@ -10,12 +10,13 @@
 namespace ss {
 
 extern const LayerInfo kGrainsLayer, kSliderLayer, kForcesLayer, kHeapLayer, kSpeedLayer, kStreamlinesLayer,
-    kSliderForcesLayer, kOverlayLayer;
+    kSliderForcesLayer, kGridLayer, kOverlayLayer;
 
 const std::vector<const LayerInfo*>& layer_table() {
   static const std::vector<const LayerInfo*> table = [] {
     std::vector<const LayerInfo*> t = {&kGrainsLayer, &kSliderLayer,      &kForcesLayer,        &kHeapLayer,
-                                       &kSpeedLayer,  &kStreamlinesLayer, &kSliderForcesLayer, &kOverlayLayer};
+                                       &kSpeedLayer,  &kStreamlinesLayer, &kSliderForcesLayer, &kGridLayer,
+                                       &kOverlayLayer};
     // the scene reads the names from physics/scene/layer_names.h: the same names in the same order
     bool same = std::size(kLayerNames) == t.size();
     for (size_t i = 0; same && i < t.size(); ++i) same = t[i]->name == kLayerNames[i] && t[i]->make;

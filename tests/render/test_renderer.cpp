@@ -355,3 +355,23 @@ TEST(Render, BadOptionsAreClearErrors) {
   EXPECT_THROW(render_frame(s, o), std::invalid_argument);
   EXPECT_THROW(parse_backend("vulkan"), std::invalid_argument);
 }
+
+// grid: a 1 px grey line at every whole multiple of the step, nothing between; the legend names the step.
+TEST(Render, GridLinesLieOnWholeMultiplesOfTheStep) {
+  SKIP_WITHOUT_BACKEND(Backend::osmesa);
+  FrameSnapshot s = empty_snapshot();
+  RenderOptions o;
+  o.layers = {"grid"};
+  o.width = 400; o.height = 200;
+  o.camera = Camera::fixed(0.0, 0.0, 20e-3);  // 20 px per mm; step 2 mm
+  FrameLayout L;
+  Renderer R;
+  const Image img = R.render(s, o, nullptr, nullptr, &L);
+  maybe_save(img, "grid.png");
+  for (int mm = 2; mm < 20; mm += 2) {
+    const int x = mm * 20;  // the line is centred on the pixel edge x: pixels x-1 and x share it
+    EXPECT_FALSE(is_white(img.at(x, 100)) && is_white(img.at(x - 1, 100))) << mm << " mm";
+    EXPECT_TRUE(is_white(img.at(x + 10, 50))) << mm + 0.5 << " mm";
+  }
+  for (int mm = 2; mm < 10; mm += 2) EXPECT_FALSE(is_white(img.at(55, 200 - mm * 20)) && is_white(img.at(55, 199 - mm * 20))) << mm;
+}
