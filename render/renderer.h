@@ -1,6 +1,7 @@
-// Draws a FrameSnapshot into an RGBA image: grains, slider, force chains, heap / speed colouring,
-// streamlines of the coarse-grained flow in the slider frame, time-averaged forces on the slider
-// and a text overlay. See docs/rendering.md.
+// Draws a FrameSnapshot into an RGBA image: the camera here, the layers (grains, slider, force
+// chains, heap / speed colouring, streamlines, time-averaged forces on the slider, a grid, a text
+// overlay) in render/layers/, one file each; the GL batching in renderer.cpp. See
+// docs/rendering.md.
 #pragma once
 
 #include <cmath>
@@ -42,9 +43,9 @@ struct Camera {
   }
 };
 
-// Layer names: grains, slider, forces, heap, speed, streamlines, slider_forces, overlay.
-// heap and speed both recolour the grains; with both, heap grains are red and the others are
-// coloured by speed.
+// The layer names, sorted (the layers and their order: render/layer.h, layer_table()). heap and
+// speed both recolour the grains; with both, heap grains are red and the others are coloured by
+// speed.
 const std::set<std::string>& layer_names();
 
 struct RenderOptions {
