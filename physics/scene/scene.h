@@ -3,9 +3,9 @@
 // key registry in scene.cpp converts once, at load time.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <stdexcept>
-#include <map>
 #include <string>
 #include <vector>
 
