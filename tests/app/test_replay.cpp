@@ -19,6 +19,7 @@
 #include "cli_run.h"
 #include "physics/io/recording.h"
 #include "render/image.h"
+#include "render/renderer.h"
 
 namespace fs = std::filesystem;
 
@@ -303,6 +304,8 @@ TEST_F(Replay, CommandLineMistakesExit1AndBadInputExit2) {
     int code;
   };
   const std::string out = " --out " + (d / "o").string() + " -q";
+  std::string known_layers;  // the render table's names, sorted
+  for (const auto& n : ss::layer_names()) known_layers += (known_layers.empty() ? "" : ", ") + n;
   const std::string mp4 = " --out " + (d / "o.mp4").string() + " -q";
   const Case cases[] = {
       {"render " + (d / "nope.ssrec").string() + out, "nope.ssrec", 2},
@@ -310,7 +313,7 @@ TEST_F(Replay, CommandLineMistakesExit1AndBadInputExit2) {
       {"render " + rec() + " --frames 5:3" + out, "--frames 5:3", 1},
       {"render " + rec() + " --frames x" + out, "--frames x", 1},
       {"render " + rec() + " --frames 0:20" + out, "has 10 frames", 1},
-      {"render " + rec() + " --layers grains,sparkles" + out, "forces, grains, heap, overlay, slider, slider_forces, speed, streamlines", 1},
+      {"render " + rec() + " --layers grains,sparkles" + out, "unknown layer 'sparkles' (valid: " + known_layers + ")", 1},
       {"render " + rec() + " --frames 0:3 --out " + (d / "x.png").string(), "one PNG takes one frame", 1},
       {"render " + rec() + " --size 12by3" + out, "--size 12by3", 1},
       {"render " + rec() + " --size 321x240" + mp4, "even", 1},
