@@ -330,8 +330,10 @@ void read_slurm(const toml::table& root, const std::string& path, Sweep& s) {
   if (const toml::node* n = root.get("slurm")) {
     const toml::table* t = n->as_table();
     if (!t) throw SweepError(where(path, *n) + ": [slurm] must be a table");
-    for (auto&& [k, v] : *t) {
-      const std::string key(k.str());
+    for (auto&& kv : *t) {
+      // plain references, not a structured binding: clang 14 cannot capture those in the lambdas below
+      const std::string key(kv.first.str());
+      const toml::node& v = kv.second;
       auto str = [&]() {
         auto x = v.value<std::string>();
         if (!x) throw SweepError(where(path, v) + ": [slurm] " + key + " = " + toml_text(v) + ": expected a string");

@@ -53,7 +53,12 @@ fs::path root() {
   }();
   return r;
 }
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string q(const fs::path& p) {
+  std::string s = "'";
+  s += p.string();
+  s += '\'';
+  return s;
+}
 std::string cache() { return (root() / "cache").string(); }
 
 fs::path scene(const std::string& name, const std::string& text) {
@@ -264,9 +269,13 @@ TEST(FullDisk, SweepIntoAFullDiskFinishesOnceSpaceIsFreedWithTheSameResults) {
   const Result r = sh("sweep " + q(file) + " --jobs 2 --out " + q(out) + " --cache " + cache() + " -q");
   EXPECT_TRUE(r.code == 3 || r.code == 4) << r.code << "\n" << r.out;
   EXPECT_EQ(r.out.find("terminate called"), std::string::npos) << r.out;
-  if (fs::exists(out)) EXPECT_TRUE(temporaries(out).empty()) << temporaries(out)[0];
+  if (fs::exists(out)) {
+    EXPECT_TRUE(temporaries(out).empty()) << temporaries(out)[0];
+  }
   // what was written is whole: the manifest, if any, parses
-  if (fs::exists(out / "manifest.json")) EXPECT_NO_THROW((void)nlohmann::json::parse(slurp(out / "manifest.json")));
+  if (fs::exists(out / "manifest.json")) {
+    EXPECT_TRUE(nlohmann::json::accept(slurp(out / "manifest.json"))) << "manifest.json is not whole";
+  }
   disk.free_space();
   const Result s = sh("sweep " + q(file) + " --jobs 2 --out " + q(out) + " --cache " + cache() + " -q");
   ASSERT_EQ(s.code, 0) << s.out;

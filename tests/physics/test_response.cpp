@@ -66,6 +66,8 @@ TEST(KickResponse, SustainedAndGrowingOscillationsHaveNonNegativeGrowth) {
   EXPECT_EQ(flat.swings, 6);  // max_swings: three cycles
   EXPECT_NEAR(flat.growth_per_cycle, 0.0, 0.05);
   EXPECT_NEAR(flat.wavelength_m / lambda, 1.0, 0.05);
+  // a sustained response settles to its own swing
+  EXPECT_NEAR(flat.late_swing / flat.first_swing, 1.0, 0.1);
   const ss::Response grow = ss::fit_response(oscillation(0.3, lambda, 0.3, 0.01), 0.0, 0.3, options(0.05));
   EXPECT_NEAR(grow.growth_per_cycle, 0.3, 0.08) << grow.reason;
   EXPECT_GT(grow.growth_per_cycle, 0.0);
@@ -82,6 +84,7 @@ TEST(KickResponse, NoiseBelowTheFloorMakesNoSwingAndAQuickDecayGivesABound) {
   EXPECT_TRUE(fast.upper_bound);
   EXPECT_NEAR(fast.growth_per_cycle, 2 * std::log(0.1 / fast.first_swing), 1e-12);
   EXPECT_GT(fast.growth_per_cycle, -4.0);  // a bound above the truth
+  EXPECT_EQ(fast.late_swing, 0.0);          // it ends in the noise
 }
 
 TEST(KickResponse, MeanGrowthIsTheSpreadOverTheResponses) {
