@@ -22,8 +22,10 @@ cmake --build --preset asan -j"$(nproc)"
 # Not here (the Release suite above runs them): the two whole physics runs of tests/emergent, and
 # the six sweep tests that only launch and stop many runs of the same binary (461 s of the 1716 s
 # of test time measured under the sanitizers on 13 Dec, docs/testing.md).
-# Not the full-filesystem tests either (tests/app/test_full_disk.cpp: whole runs too).
-ctest --preset asan -j"$(nproc)" -LE emergent -E 'Sweep\.(Killed|CtrlC|Rows|Collect|AFailing|Slurm)|FullDisk\.'
+# Not the full-filesystem tests either (tests/app/test_full_disk.cpp: whole runs too), nor the
+# viewer's (tests/app/test_serve.cpp: a server, its clients and headless Chromium, which the
+# Release suite runs; under the sanitizers they have not been timed yet).
+ctest --preset asan -j"$(nproc)" -LE emergent -E 'Sweep\.(Killed|CtrlC|Rows|Collect|AFailing|Slurm)|FullDisk\.|Serve'
 t2=$(date +%s)
 
 t2u=$t2  # the clang UBSan float-cast-overflow stage: scripts/ubsan_float_cast.sh (not yet in CI)
