@@ -20,6 +20,7 @@
 
 #include "app/commands.h"
 #include "app/common.h"
+#include "app/sweep.h"  // csv_split
 #include "physics/analysis/analysis.h"
 #include "physics/experiment/experiment.h"
 #include "physics/analysis/response.h"
@@ -166,12 +167,7 @@ Signal read_theta(const std::string& path, double dx_m) {
   if (!in) fail(kBadInput, path + ": cannot open (the kick responses need the run's signals.csv)");
   std::string line;
   std::getline(in, line);
-  std::vector<std::string> head;
-  {
-    std::stringstream hs(line);
-    std::string c;
-    while (std::getline(hs, c, ',')) head.push_back(c);
-  }
+  const std::vector<std::string> head = csv_split(line);
   const auto col = [&](const char* name) {
     const auto it = std::find(head.begin(), head.end(), name);
     if (it == head.end()) fail(kBadInput, path + ": line 1: no column " + std::string(name) + " (not a run's signals.csv)");
@@ -181,10 +177,7 @@ Signal read_theta(const std::string& path, double dx_m) {
   std::vector<double> x, v;
   for (size_t ln = 2; std::getline(in, line); ++ln) {
     if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    std::string c;
-    while (std::getline(ls, c, ',')) cells.push_back(c);
+    const std::vector<std::string> cells = csv_split(line);
     if (cells.size() <= std::max(cx, ct)) fail(kBadInput, path + ": line " + std::to_string(ln) + ": too few columns");
     double xv = 0, tv = 0;
     for (auto [cell, out] : {std::pair<const std::string*, double*>{&cells[cx], &xv}, {&cells[ct], &tv}}) {
