@@ -173,4 +173,26 @@ inline std::unique_ptr<ss::World> load_settled_bed() {
   return w;
 }
 
+// The bed of test_slider.cpp (60 mm x 3 mm, k_N = 100 N/m, cached), l = 8 mm, m = 0.0102 g (25 Pa),
+// a 2 mm track, the energy account on (the hard cases, the kick responses).
+inline const char* const kSmallSliderScene = R"(
+[scene]
+name = "hard_case"
+[bed]
+length_mm = 60
+thickness_mm = 3
+[contact]
+kn_N_per_m = 100
+[slider]
+length_mm = 8
+mass_g = 0.010194
+[run]
+distance_mm = 2
+rest_time_s = 0.02
+energy_balance = true
+[window]
+ahead_mm = 5
+behind_mm = 6
+)";
+
 }  // namespace ss_test

@@ -18,27 +18,9 @@
 
 namespace {
 
-// The bed of test_slider.cpp (60 mm x 3 mm, k_N = 100 N/m, cached), l = 8 mm, m = 0.0102 g (25 Pa),
-// a 2 mm track, the energy account on.
-const char* kScene = R"(
-[scene]
-name = "hard_case"
-[bed]
-length_mm = 60
-thickness_mm = 3
-[contact]
-kn_N_per_m = 100
-[slider]
-length_mm = 8
-mass_g = 0.010194
-[run]
-distance_mm = 2
-rest_time_s = 0.02
-energy_balance = true
-[window]
-ahead_mm = 5
-behind_mm = 6
-)";
+// The small slider scene of dem_fixtures.h: the bed of test_slider.cpp, l = 8 mm at 25 Pa, a 2 mm
+// track, the energy account on.
+const char* const kScene = ss_test::kSmallSliderScene;
 
 using ss_test::cached_bed_options;
 

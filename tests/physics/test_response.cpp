@@ -103,30 +103,14 @@ TEST(KickResponse, MeanGrowthIsTheSpreadOverTheResponses) {
   EXPECT_THROW(ss::fit_response(oscillation(0, 0.05, 1, 0), 0, 0.1, options(0.0)), std::invalid_argument);
 }
 
-// The bed of test_slider.cpp (60 mm x 3 mm, k_N = 100 N/m, cached), l = 8 mm, 25 Pa, 12 mm of
-// drive with a kick at 4 mm.
-const char* kScene = R"(
-[scene]
-name = "kick"
-[bed]
-length_mm = 60
-thickness_mm = 3
-[contact]
-kn_N_per_m = 100
-[slider]
-length_mm = 8
-mass_g = 0.010194
-[run]
-distance_mm = 12
-rest_time_s = 0.02
-energy_balance = true
-[window]
-ahead_mm = 5
-behind_mm = 6
-)";
+// The small slider scene of dem_fixtures.h with 12 mm of drive (the kick at 4 mm).
+ss::Scene kicked_scene(std::vector<std::string> set) {
+  set.insert(set.begin(), "run.distance_mm=12");
+  return ss::parse_scene(ss_test::kSmallSliderScene, "kick", set);
+}
 
 ss::ExperimentResult run_scene(const std::vector<std::string>& set, ss::EnergyReport* e = nullptr) {
-  ss::Experiment ex(ss::parse_scene(kScene, "kick", set));
+  ss::Experiment ex(kicked_scene(set));
   ex.prepare(ss_test::cached_bed_options(), nullptr);
   ss::ExperimentResult r = ex.run(nullptr);
   if (e) *e = ex.energy_account()->report(ex.world(), &ex.slider());
@@ -171,17 +155,17 @@ TEST(KickResponse, AKickTipsTheSliderAndNoKickChangesNothing) {
 }
 
 TEST(KickResponse, KickKeysAreCheckedAgainstTheTrack) {
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.at_mm=[4, 3]"}), ss::SceneError);
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.at_mm=[12]"}), ss::SceneError);
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.at_mm=[-1]"}), ss::SceneError);
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.at_mm=[a]"}), ss::SceneError);
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.force_over_mg=0"}), ss::SceneError);
-  EXPECT_THROW(ss::parse_scene(kScene, "kick", {"kick.duration_ms=-1"}), ss::SceneError);
-  const ss::Scene s = ss::parse_scene(kScene, "kick", {"kick.at_mm=2,5.5"});
+  EXPECT_THROW(kicked_scene({"kick.at_mm=[4, 3]"}), ss::SceneError);
+  EXPECT_THROW(kicked_scene({"kick.at_mm=[12]"}), ss::SceneError);
+  EXPECT_THROW(kicked_scene({"kick.at_mm=[-1]"}), ss::SceneError);
+  EXPECT_THROW(kicked_scene({"kick.at_mm=[a]"}), ss::SceneError);
+  EXPECT_THROW(kicked_scene({"kick.force_over_mg=0"}), ss::SceneError);
+  EXPECT_THROW(kicked_scene({"kick.duration_ms=-1"}), ss::SceneError);
+  const ss::Scene s = kicked_scene({"kick.at_mm=2,5.5"});
   ASSERT_EQ(s.kick.at_m.size(), 2u);
   EXPECT_DOUBLE_EQ(s.kick.at_m[1], 5.5e-3);
   try {
-    ss::parse_scene(kScene, "kick", {"kick.at_mm=[4, 3]"});
+    kicked_scene({"kick.at_mm=[4, 3]"});
   } catch (const ss::SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("[kick] at_mm = [4, 3]"), std::string::npos) << e.what();
   }
