@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "physics/io/atomic_file.h"
+#include "physics/io/printable.h"
 
 namespace ss::app {
 
@@ -95,7 +96,7 @@ std::string path_safe_name(const std::string& name) {
 }
 
 void fail(Exit code, const std::string& message) {
-  std::cerr << "sandslider: error: " << message << std::endl;
+  std::cerr << "sandslider: error: " << printable(message) << std::endl;
   std::exit(code);
 }
 

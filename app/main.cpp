@@ -6,6 +6,7 @@
 #include "app/common.h"
 #include "app/usage.h"
 #include "physics/engine/isa.h"
+#include "physics/io/printable.h"
 #include "physics/scene/scene.h"
 
 int main(int argc, char** argv) {
@@ -46,11 +47,11 @@ int main(int argc, char** argv) {
     // --help and --version exit 0; every command-line mistake exits 1 (kUsage), whatever CLI11's
     // code, as one line in the form of every other error
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << "sandslider: error: " << e.what() << " (--help lists the options)" << std::endl;
+    std::cerr << "sandslider: error: " << ss::printable(e.what()) << " (--help lists the options)" << std::endl;
     return ss::app::kUsage;
   } catch (const ss::SceneError& e) {
     // a scene mistake found where no command expected one: still bad input
-    std::cerr << "sandslider: error: " << e.what() << std::endl;
+    std::cerr << "sandslider: error: " << ss::printable(e.what()) << std::endl;
     return ss::app::kBadInput;
   } catch (const std::bad_alloc&) {
     // no exception leaves main without a message and a documented exit code
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
               << std::endl;
     return ss::app::kInternal;
   } catch (const std::exception& e) {
-    std::cerr << "sandslider: error: internal error (please report it): " << e.what() << std::endl;
+    std::cerr << "sandslider: error: internal error (please report it): " << ss::printable(e.what()) << std::endl;
     return ss::app::kInternal;
   } catch (...) {
     std::cerr << "sandslider: error: internal error (please report it): an unknown exception" << std::endl;

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "physics/io/printable.h"
+
 namespace ss::app {
 
 namespace {
@@ -42,7 +44,7 @@ bool to_double(const std::string& s, double& v) {
 Backend parse_gl(const std::string& s) {
   if (s == "osmesa") return Backend::osmesa;
   if (s == "egl") return Backend::egl;
-  throw std::invalid_argument("--gl " + s + ": unknown GL backend (valid: osmesa, egl)");
+  throw std::invalid_argument("--gl " + printable(s) + ": unknown GL backend (valid: osmesa, egl)");
 }
 
 std::set<std::string> parse_layers(const std::string& s) {
@@ -50,9 +52,9 @@ std::set<std::string> parse_layers(const std::string& s) {
   std::string known;
   for (const auto& n : layer_names()) known += (known.empty() ? "" : ", ") + n;
   for (const auto& name : split(s, ',')) {
-    if (name.empty()) throw std::invalid_argument("--layers " + s + ": an empty layer name (valid: " + known + ")");
+    if (name.empty()) throw std::invalid_argument("--layers " + printable(s) + ": an empty layer name (valid: " + known + ")");
     if (!layer_names().count(name))
-      throw std::invalid_argument("--layers " + s + ": unknown layer '" + name + "' (valid: " + known + ")");
+      throw std::invalid_argument("--layers " + printable(s) + ": unknown layer '" + printable(name) + "' (valid: " + known + ")");
     out.insert(name);
   }
   return out;
@@ -68,7 +70,7 @@ void parse_size(const std::string& s, int& width, int& height) {
   };
   int w = 0, h = 0;
   if (x == std::string::npos || !num(s.substr(0, x), w) || !num(s.substr(x + 1), h))
-    throw std::invalid_argument("--size " + s + ": expected WIDTHxHEIGHT in pixels, e.g. 1280x720 (1 to 16384 each)");
+    throw std::invalid_argument("--size " + printable(s) + ": expected WIDTHxHEIGHT in pixels, e.g. 1280x720 (1 to 16384 each)");
   width = w;
   height = h;
 }
@@ -76,7 +78,7 @@ void parse_size(const std::string& s, int& width, int& height) {
 Camera parse_camera(const std::string& s, int width_px, int height_px) {
   const std::string usage = " (expected follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40 or fixed:100,160,0,12)";
   const size_t colon = s.find(':');
-  if (colon == std::string::npos) throw std::invalid_argument("--camera " + s + ":" + usage);
+  if (colon == std::string::npos) throw std::invalid_argument("--camera " + printable(s) + ":" + usage);
   const std::string mode = trim(s.substr(0, colon));
   std::string rest = trim(s.substr(colon + 1));
   if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
@@ -84,25 +86,25 @@ Camera parse_camera(const std::string& s, int width_px, int height_px) {
   std::vector<double> v;
   for (const auto& t : split(rest, ',')) {
     double d = 0;
-    if (!to_double(t, d)) throw std::invalid_argument("--camera " + s + ": '" + t + "' is not a number" + usage);
+    if (!to_double(t, d)) throw std::invalid_argument("--camera " + printable(s) + ": '" + printable(t) + "' is not a number" + usage);
     v.push_back(d * 1e-3);
   }
   if (mode == "follow") {
-    if (v.size() < 1 || v.size() > 2) throw std::invalid_argument("--camera " + s + ": follow takes WIDTH or WIDTH,DX" + usage);
-    if (!(v[0] > 0)) throw std::invalid_argument("--camera " + s + ": the width must be > 0 mm");
+    if (v.size() < 1 || v.size() > 2) throw std::invalid_argument("--camera " + printable(s) + ": follow takes WIDTH or WIDTH,DX" + usage);
+    if (!(v[0] > 0)) throw std::invalid_argument("--camera " + printable(s) + ": the width must be > 0 mm");
     return Camera::follow(v[0], v.size() > 1 ? v[1] : 0.0);
   }
   if (mode == "fixed") {
-    if (v.size() != 4) throw std::invalid_argument("--camera " + s + ": fixed takes X0,X1,Y0,Y1" + usage);
+    if (v.size() != 4) throw std::invalid_argument("--camera " + printable(s) + ": fixed takes X0,X1,Y0,Y1" + usage);
     const double x0 = v[0], x1 = v[1], y0 = v[2], y1 = v[3];
-    if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("--camera " + s + ": needs X1 > X0 and Y1 > Y0");
-    if (width_px <= 0 || height_px <= 0) throw std::invalid_argument("--camera " + s + ": no image size");
+    if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("--camera " + printable(s) + ": needs X1 > X0 and Y1 > Y0");
+    if (width_px <= 0 || height_px <= 0) throw std::invalid_argument("--camera " + printable(s) + ": no image size");
     // the largest scale at which the box fits, the box centred in the view
     const double scale = std::min(width_px / (x1 - x0), height_px / (y1 - y0));  // px per m
     const double vw = width_px / scale, vh = height_px / scale;
     return Camera::fixed(0.5 * (x0 + x1) - 0.5 * vw, 0.5 * (y0 + y1) - 0.5 * vh, vw);
   }
-  throw std::invalid_argument("--camera " + s + ": unknown camera mode '" + mode + "'" + usage);
+  throw std::invalid_argument("--camera " + printable(s) + ": unknown camera mode '" + printable(mode) + "'" + usage);
 }
 
 }  // namespace ss::app

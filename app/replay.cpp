@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "app/common.h"
+#include "physics/io/printable.h"
 
 namespace ss::app {
 
@@ -26,7 +27,7 @@ FrameRange parse_frame_range(const std::string& s, const std::string& option) {
   FrameRange r;
   r.text = s;
   const std::string usage = " (expected N, a:b or a:b:step: frames a, a+step, ... before b; b omitted = to the end)";
-  auto bad = [&](const std::string& why) { return std::invalid_argument(option + " " + s + ": " + why + usage); };
+  auto bad = [&](const std::string& why) { return std::invalid_argument(option + " " + printable(s) + ": " + why + usage); };
   std::vector<std::string> parts;
   size_t start = 0;
   for (;;) {
@@ -37,14 +38,14 @@ FrameRange parse_frame_range(const std::string& s, const std::string& option) {
   }
   if (parts.size() > 3) throw bad("too many ':'");
   if (parts.size() == 1) {
-    if (!parse_index(parts[0], r.first)) throw bad("'" + parts[0] + "' is not a frame index (0, 1, 2, ...)");
+    if (!parse_index(parts[0], r.first)) throw bad("'" + printable(parts[0]) + "' is not a frame index (0, 1, 2, ...)");
     r.last = r.first + 1;
     r.to_end = false;
     return r;
   }
-  if (!parts[0].empty() && !parse_index(parts[0], r.first)) throw bad("'" + parts[0] + "' is not a frame index");
+  if (!parts[0].empty() && !parse_index(parts[0], r.first)) throw bad("'" + printable(parts[0]) + "' is not a frame index");
   if (!parts[1].empty()) {
-    if (!parse_index(parts[1], r.last)) throw bad("'" + parts[1] + "' is not a frame index");
+    if (!parse_index(parts[1], r.last)) throw bad("'" + printable(parts[1]) + "' is not a frame index");
     r.to_end = false;
   }
   if (parts.size() == 3 && !parts[2].empty()) {
@@ -66,7 +67,7 @@ FrameSelection select_frames(const RecordingReader& rec, const FrameRange& r) {
   }
   const size_t last = r.to_end ? n : r.last;
   if (!rec.damaged() && (r.first >= n || last > n))
-    throw std::invalid_argument("--frames " + r.text + ": the recording " + rec.path() + " has " + std::to_string(n) +
+    throw std::invalid_argument("--frames " + printable(r.text) + ": the recording " + rec.path() + " has " + std::to_string(n) +
                                 " frames (0 to " + std::to_string(n - 1) + ")");
   for (size_t k = r.first; k < last; k += r.step) {
     if (k < n)

@@ -14,6 +14,7 @@
 
 #include "physics/io/atomic_file.h"
 #include "physics/io/file_read.h"
+#include "physics/io/printable.h"
 #include "physics/engine/world.h"
 
 namespace ss {
@@ -127,20 +128,6 @@ nlohmann::json parse_header(const std::string& buf, const std::string& path, siz
   return h;
 }
 
-// A section tag as text (a corrupted one may hold any bytes).
-std::string printable(const std::string& tag) {
-  std::string out;
-  for (unsigned char c : tag) {
-    if (c >= 32 && c < 127) {
-      out += static_cast<char>(c);
-    } else {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02x", c);
-      out += b;
-    }
-  }
-  return out;
-}
 
 // Values a state of this scene can hold; anything else is a damaged file (the checksums only
 // say that the bytes are the ones written).
@@ -307,19 +294,19 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
     std::memcpy(&len, buf.data() + pos + 4, 8);
     const std::string tname(reinterpret_cast<const char*>(&tag), 4);
     if (len > buf.size() - pos - 12 || buf.size() - pos - 12 - len < 8)
-      throw StateFileError(path + ": truncated in section " + printable(tname) + " at byte " + std::to_string(pos) +
+      throw StateFileError(path + ": truncated in section " + printable(tname, true) + " at byte " + std::to_string(pos) +
                            " (its " + std::to_string(len) + " bytes and checksum run past the end of the file, " +
                            std::to_string(buf.size()) + " bytes)");
     const std::string payload = buf.substr(pos + 12, len);
     uint64_t sum;
     std::memcpy(&sum, buf.data() + pos + 12 + len, 8);
     if (sum != fnv1a(payload))
-      throw StateFileError(path + ": corrupted: checksum mismatch in section " + printable(tname) + " at byte " +
+      throw StateFileError(path + ": corrupted: checksum mismatch in section " + printable(tname, true) + " at byte " +
                            std::to_string(pos));
     Reader r{payload, 0, path, tname, pos + 12};
     // a section seen twice could change the grain count the sections before it were checked against
     if (std::find(seen.begin(), seen.end(), tname) != seen.end())
-      throw StateFileError(path + ": section " + printable(tname) + " appears twice (again at byte " + std::to_string(pos) + ")");
+      throw StateFileError(path + ": section " + printable(tname, true) + " appears twice (again at byte " + std::to_string(pos) + ")");
     seen.push_back(tname);
     if (tname == "GRNS") {
       n = r.get<uint64_t>();
@@ -379,7 +366,7 @@ nlohmann::json load_state_bytes(World& w, const std::string& buf, const std::str
     } else if (tname == "END ") {
       seen_end = true;
     } else {
-      throw StateFileError(path + ": unknown section \"" + printable(tname) + "\" at byte " + std::to_string(pos));
+      throw StateFileError(path + ": unknown section \"" + printable(tname, true) + "\" at byte " + std::to_string(pos));
     }
     pos += 12 + len + 8;
   }
