@@ -24,6 +24,7 @@
 #include "render/layer.h"
 #include "render/renderer.h"
 #include "render/video.h"
+#include "physics/scene/layer_names.h"
 
 namespace fs = std::filesystem;
 
@@ -34,6 +35,8 @@ namespace {
 struct RenderArgs {
   std::string recording, frames, layers, camera, size, gl = "osmesa", out, layout = "scene", traces = "auto";
   double fps = 0;
+  // picture options ("" = the scene's [output] value)
+  std::string force_scale_N_per_px, force_threshold_N, speed_max_mm_s, colour_map;
   int crf = 20;
   std::string preset = "medium";
   bool quiet = false;
@@ -54,6 +57,15 @@ Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std
   const fs::path signals = (dir.empty() ? fs::path(".") : dir) / "signals.csv";
   if (mode != "auto" && mode != "signals" && mode != "frames")
     fail(kUsage, "--traces " + mode + ": one of auto, signals, frames");
+  // summary.json's y0_mm: the resting altitude the run measured (NaN when not there)
+  double summary_y0 = std::nan("");
+  if (std::ifstream sj((dir.empty() ? fs::path(".") : dir) / "summary.json"); sj) {
+    try {
+      const auto j = nlohmann::json::parse(sj);
+      if (j.contains("y0_mm") && j["y0_mm"].is_number()) summary_y0 = j["y0_mm"].get<double>() * 1e-3;
+    } catch (const nlohmann::json::exception&) {
+    }
+  }
   if (mode == "signals" || (mode == "auto" && fs::exists(signals))) {
     if (!fs::exists(signals))
       fail(kBadInput, "--traces signals: no " + signals.string() + " beside the recording (the run writes it there)");
@@ -68,29 +80,17 @@ Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std
         std::cerr << "sandslider render: " << signals.string()
                   << " does not cover the recording (another run's?): traces from the frames instead" << std::endl;
       } else {
+        t.y0_m = summary_y0;
         return t;
       }
     } catch (const std::runtime_error& e) {
       fail(kBadInput, e.what());
     }
   }
-  // from the frames: y0 is the resting altitude, i.e. the slider's y in the frame at x = 0 (the
-  // run records one there), or summary.json's y0_mm
-  double y0 = std::nan("");
-  std::string y0_from;
-  {
-    std::ifstream sj((dir.empty() ? fs::path(".") : dir) / "summary.json");
-    if (sj) {
-      try {
-        const auto j = nlohmann::json::parse(sj);
-        if (j.contains("y0_mm") && j["y0_mm"].is_number()) {
-          y0 = j["y0_mm"].get<double>() * 1e-3;
-          y0_from = "summary.json y0_mm";
-        }
-      } catch (const nlohmann::json::exception&) {
-      }
-    }
-  }
+  // from the frames: y0 is the resting altitude, i.e. summary.json's y0_mm, or the slider's y in
+  // the frame at x = 0 (the run records one there)
+  double y0 = summary_y0;
+  std::string y0_from = std::isnan(y0) ? "" : "summary.json y0_mm";
   Traces t;
   t.source = rec.path() + " (frames)";
   Progress prog("render: traces", quiet);
@@ -113,6 +113,7 @@ Traces teaching_traces(const RecordingReader& rec, const Scene& scene, const std
     t.rows.push_back(trace_row_from_frame(f, x, y0, scene.slider.length_m));
     prog.update(double(k + 1) / double(rec.frames()), "frame " + std::to_string(k));
   }
+  t.y0_m = y0;
   return t;
 }
 
@@ -127,7 +128,7 @@ void run_render(const RenderArgs& a) {
   // options
   FrameRange range;
   FrameSelection sel;
-  RenderOptions opt;
+  RenderOptions opt = scene_render_options(scene);
   int W = scene.output.width_px, H = scene.output.height_px;
   const bool teaching = a.layout == "teaching";
   if (a.layout != "scene" && a.layout != "teaching") fail(kUsage, "--layout " + a.layout + ": one of scene, teaching");
@@ -139,8 +140,7 @@ void run_render(const RenderArgs& a) {
     fail(rec.frames() == 0 ? kBadInput : kUsage, e.what());
   }
   try {
-    opt.layers = a.layers.empty() ? std::set<std::string>(scene.output.layers.begin(), scene.output.layers.end())
-                                  : parse_layers(a.layers);
+    if (!a.layers.empty()) opt.layers = parse_layers(a.layers);
     if (!a.size.empty()) parse_size(a.size, W, H);
     else if (teaching) H = 2 * ((H * 4 / 3 + 1) / 2);  // room for the traces under the scene's own frame
     opt.backend = parse_gl(a.gl);
@@ -175,12 +175,34 @@ void run_render(const RenderArgs& a) {
                         " leaves too little room for the traces (give --size of at least 400x300)");
   opt.width = W;
   opt.height = scene_h;
+  auto nonneg = [](const char* option, const std::string& v, double scale, double& to) {
+    if (v.empty()) return;
+    char* end = nullptr;
+    const double d = std::strtod(v.c_str(), &end);
+    if (end == v.c_str() || *end != '\0' || !(d >= 0) || d > 1e6)
+      fail(kUsage, std::string(option) + " " + v + ": expected a number within [0, 1e6]");
+    to = d * scale;
+  };
+  nonneg("--force-scale-N-per-px", a.force_scale_N_per_px, 1.0, opt.force_scale_N_per_px);
+  nonneg("--force-threshold-N", a.force_threshold_N, 1.0, opt.force_threshold_N);
+  nonneg("--speed-max-mm-s", a.speed_max_mm_s, 1e-3, opt.speed_max_m_s);
+  if (!a.colour_map.empty()) {
+    bool known = false;
+    std::string names;
+    for (const auto& n : kSpeedColourMaps) known |= n == a.colour_map, names += (names.empty() ? "" : ", ") + std::string(n);
+    if (!known) fail(kUsage, "--colour-map " + a.colour_map + ": one of " + names);
+    opt.colour_map = a.colour_map;
+  }
   try {
-    opt.camera = a.camera.empty() ? Camera::follow(scene.output.view_width_m) : parse_camera(a.camera, W, scene_h);
+    if (!a.camera.empty()) opt.camera = parse_camera(a.camera, W, scene_h);
     opt.validate();
   } catch (const std::invalid_argument& e) {
     fail(kUsage, e.what());
   }
+  // the recording holds the grains within 0.6 view widths of the slider (app/run_output.cpp): a
+  // wider view shows the bed ending where the recording stops
+  const double recorded_half_m = 0.6 * scene.output.view_width_m;
+  bool warned_window = false;
 
   // teaching traces, over the whole recording
   Traces traces;
@@ -219,6 +241,7 @@ void run_render(const RenderArgs& a) {
   size_t next_avg = sel.frames.empty() ? 0 : sel.frames.front();
 
   Renderer renderer;
+  FirstFrameChoices first;  // a fitted camera and the automatic force scale: the first frame's for all
   Image image;
   // PNG frames into a folder: written on a thread of their own while the next frame renders
   // (atomic files; a failed write stops the command at the next frame with its message)
@@ -266,25 +289,40 @@ void run_render(const RenderArgs& a) {
       continue;
     }
     const double x_m = rec.info(k).travel_x_m;
+    first.before(f, opt);
+    FrameLayout layout;
     try {
-      renderer.render_into(image, f, opt, avg.flow(), avg.tool_forces());
+      renderer.render_into(image, f, opt, avg.flow(), avg.tool_forces(), &layout);
     } catch (const BackendUnavailable& e) {
       stop(kOutput, "--gl " + a.gl + ": " + e.what());
     } catch (const std::exception& e) {
       stop(kOutput, std::string("render: ") + e.what());
     }
+    first.after(layout, opt);
+    if (!warned_window && f.has_tool &&
+        (layout.view_x0_m < f.tool_x_m - recorded_half_m - 1e-9 ||
+         layout.view_x0_m + layout.view_width_m > f.tool_x_m + recorded_half_m + 1e-9)) {
+      warned_window = true;
+      std::cerr << "sandslider render: warning: frame " << k << ": the view (x from " << fmt_value(layout.view_x0_m * 1e3)
+                << " to " << fmt_value((layout.view_x0_m + layout.view_width_m) * 1e3)
+                << " mm) is wider than the recorded window (the slider +- " << fmt_value(recorded_half_m * 1e3)
+                << " mm, 0.6 x the scene's output.view_width_mm): the bed ends in the picture where the recording "
+                   "stops"
+                << std::endl;
+    }
     Image composed;
     Image* out_img = &image;
     if (teaching) {
       try {
-        composed = stack_images(image, teaching_plot(traces, x_m * 1e3, x_min_mm, x_max_mm, W, H - scene_h));
+        // the present values are the frame's own, so the plot's S_h is the heap legend's
+        const TraceRow now = trace_row_from_frame(f, x_m, traces.y0_m, scene.slider.length_m);
+        composed = stack_images(image, teaching_plot(traces, x_m * 1e3, x_min_mm, x_max_mm, W, H - scene_h, &now));
       } catch (const std::exception& e) {
         stop(kOutput, e.what());
       }
       out_img = &composed;
     }
-    Image& img = *out_img;
-    img.text.clear();
+    Image& img = *out_img;  // keeps the renderer's text (view_mm, force_scale_N_per_px, ...)
     img.set_text("scene", scene.name);
     img.set_text("time_s", std::to_string(f.time_s));
     img.set_text("x_mm", std::to_string(x_m * 1e3));
@@ -352,7 +390,16 @@ void add_render_command(CLI::App& app) {
   c->add_option("--frames", args->frames, "N, a:b or a:b:step: frames a, a+step, ... before b (default: all)");
   c->add_option("--layers", args->layers,
                 "comma-separated: " + layer_list_text(",") + " (default: the scene's)");
-  c->add_option("--camera", args->camera, "follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm (default: follow the scene's view width)");
+  c->add_option("--camera", args->camera,
+                "follow:WIDTH_mm[,DX_mm[,DY_mm]] (DY raises the bottom edge), fit[:DX_mm[,DY_mm]] (the bed and slider "
+                "fill the height) or fixed:X0,X1,Y0,Y1_mm (default: the scene's output.view_* keys)");
+  c->add_option("--force-scale-N-per-px", args->force_scale_N_per_px,
+                "force chains: the force drawn 1 px wide (default: the scene's output.force_scale_N_per_px; 0 = "
+                "chosen on the first frame with chains, then kept for every frame)");
+  c->add_option("--force-threshold-N", args->force_threshold_N, "force chains: contacts below this force are not drawn");
+  c->add_option("--speed-max-mm-s", args->speed_max_mm_s,
+                "speed layer: the speed at the top of the colour map (0 = the drive speed)");
+  c->add_option("--colour-map", args->colour_map, "speed layer: viridis or grey (default: the scene's output.colour_map)");
   c->add_option("--size", args->size, "WIDTHxHEIGHT of the whole frame (default: the scene's; teaching: 4/3 as tall)");
   c->add_option("--gl", args->gl, "OpenGL backend: osmesa (default) or egl");
   c->add_option("--fps", args->fps, "video frames per second (default: the scene's output.fps)");

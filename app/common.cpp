@@ -95,6 +95,12 @@ std::string path_safe_name(const std::string& name) {
   return out;
 }
 
+std::string fmt_value(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
 void fail(Exit code, const std::string& message) {
   std::cerr << "sandslider: error: " << printable(message) << std::endl;
   std::exit(code);

@@ -56,5 +56,7 @@ std::string path_safe_name(const std::string& name);
 
 // A duration as m:ss or h:mm:ss ("?" when unknown or negative).
 std::string hms(double seconds);
+// A number for a message: %.6g (what a person reads, not every digit).
+std::string fmt_value(double v);
 
 }  // namespace ss::app

@@ -153,6 +153,23 @@ std::vector<Series> build_series(const Table& t, const Spec& spec) {
       if (std::isfinite(y)) s->pts[p].push_back({x, y, std::isfinite(sd) ? sd : 0.0, unstable});
     }
   }
+  // a sweep that never varied the x column would draw every point on one vertical line: refuse,
+  // naming the kind whose x column the sweep did vary
+  auto distinct = [&](int c) {
+    std::vector<double> v;
+    for (size_t r = 0; r < t.rows.size(); ++r)
+      if (const double x = t.num(r, c); std::isfinite(x) && t.num(r, okc) > 0) v.push_back(x);
+    std::sort(v.begin(), v.end());
+    return static_cast<size_t>(std::unique(v.begin(), v.end()) - v.begin());
+  };
+  if (t.rows.size() > 1 && distinct(xc) < 2) {
+    std::string hint;
+    for (const char* k : {"pressure", "push", "angle"})
+      if (const int c = t.col(spec_for(k).xcol); c >= 0 && c != xc && distinct(c) >= 2)
+        hint = "; it varies " + spec_for(k).xcol + ": --kind " + k;
+    throw FigureError(t.path + ": every point has the same " + spec.xcol + " (" + fmt_g(t.num(0, xc)) +
+                      "), so a --kind figure against it would be one vertical line" + hint);
+  }
   std::sort(out.begin(), out.end(), [](const Series& a, const Series& b) { return a.key < b.key; });
   for (auto& s : out)
     for (auto& v : s.pts) std::sort(v.begin(), v.end(), [](const Pt& a, const Pt& b) { return a.x < b.x; });

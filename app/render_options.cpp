@@ -76,35 +76,81 @@ void parse_size(const std::string& s, int& width, int& height) {
 }
 
 Camera parse_camera(const std::string& s, int width_px, int height_px) {
-  const std::string usage = " (expected follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40 or fixed:100,160,0,12)";
+  const std::string usage =
+      " (expected follow:WIDTH_mm[,DX_mm[,DY_mm]], fit[:DX_mm[,DY_mm]] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40, "
+      "follow:40,0,-2, fit or fixed:100,160,0,12; each within +-1e6 mm)";
+  auto bad = [&](const std::string& why) { return std::invalid_argument("--camera " + printable(s) + ": " + why + usage); };
   const size_t colon = s.find(':');
-  if (colon == std::string::npos) throw std::invalid_argument("--camera " + printable(s) + ":" + usage);
   const std::string mode = trim(s.substr(0, colon));
-  std::string rest = trim(s.substr(colon + 1));
+  if (colon == std::string::npos && mode != "fit") throw bad("no mode");
+  std::string rest = colon == std::string::npos ? std::string() : trim(s.substr(colon + 1));
   if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
   else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
   std::vector<double> v;
-  for (const auto& t : split(rest, ',')) {
-    double d = 0;
-    if (!to_double(t, d)) throw std::invalid_argument("--camera " + printable(s) + ": '" + printable(t) + "' is not a number" + usage);
-    v.push_back(d * 1e-3);
-  }
+  if (colon != std::string::npos)
+    for (const auto& t : split(rest, ',')) {
+      double d = 0;
+      if (!to_double(t, d)) throw bad("'" + printable(t) + "' is not a number");
+      if (std::fabs(d) > 1e6) throw bad("'" + printable(t) + "' is out of range");
+      v.push_back(d * 1e-3);
+    }
   if (mode == "follow") {
-    if (v.size() < 1 || v.size() > 2) throw std::invalid_argument("--camera " + printable(s) + ": follow takes WIDTH or WIDTH,DX" + usage);
-    if (!(v[0] > 0)) throw std::invalid_argument("--camera " + printable(s) + ": the width must be > 0 mm");
-    return Camera::follow(v[0], v.size() > 1 ? v[1] : 0.0);
+    if (v.size() < 1 || v.size() > 3) throw bad("follow takes WIDTH, WIDTH,DX or WIDTH,DX,DY");
+    if (!(v[0] > 0)) throw bad("the width must be > 0 mm");
+    Camera c = Camera::follow(v[0], v.size() > 1 ? v[1] : 0.0);
+    c.follow_dy_m = v.size() > 2 ? v[2] : 0.0;
+    return c;
+  }
+  if (mode == "fit") {
+    if (v.size() > 2) throw bad("fit takes nothing, DX or DX,DY");
+    Camera c = Camera::follow(0.1, v.size() > 0 ? v[0] : 0.0);
+    c.mode = Camera::Mode::fit;
+    c.follow_dy_m = v.size() > 1 ? v[1] : 0.0;
+    return c;
   }
   if (mode == "fixed") {
-    if (v.size() != 4) throw std::invalid_argument("--camera " + printable(s) + ": fixed takes X0,X1,Y0,Y1" + usage);
+    if (v.size() != 4) throw bad("fixed takes X0,X1,Y0,Y1");
     const double x0 = v[0], x1 = v[1], y0 = v[2], y1 = v[3];
-    if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("--camera " + printable(s) + ": needs X1 > X0 and Y1 > Y0");
-    if (width_px <= 0 || height_px <= 0) throw std::invalid_argument("--camera " + printable(s) + ": no image size");
+    if (!(x1 > x0) || !(y1 > y0)) throw bad("needs X1 > X0 and Y1 > Y0");
+    if (width_px <= 0 || height_px <= 0) throw bad("no image size");
     // the largest scale at which the box fits, the box centred in the view
     const double scale = std::min(width_px / (x1 - x0), height_px / (y1 - y0));  // px per m
     const double vw = width_px / scale, vh = height_px / scale;
     return Camera::fixed(0.5 * (x0 + x1) - 0.5 * vw, 0.5 * (y0 + y1) - 0.5 * vh, vw);
   }
-  throw std::invalid_argument("--camera " + printable(s) + ": unknown camera mode '" + printable(mode) + "'" + usage);
+  throw bad("unknown camera mode '" + printable(mode) + "'");
+}
+
+RenderOptions scene_render_options(const Scene& s) {
+  RenderOptions o;
+  o.layers = std::set<std::string>(s.output.layers.begin(), s.output.layers.end());
+  o.width = s.output.width_px;
+  o.height = s.output.height_px;
+  o.camera = Camera::follow(s.output.view_width_m, s.output.view_dx_m);
+  if (s.output.view_fit) o.camera.mode = Camera::Mode::fit;
+  o.camera.follow_dy_m = s.output.view_dy_m;
+  o.backend = parse_backend(s.output.gl);
+  o.force_scale_N_per_px = s.output.force_scale_N_per_px;
+  o.force_threshold_N = s.output.force_threshold_N;
+  o.speed_max_m_s = s.output.speed_max_m_s;
+  o.colour_map = s.output.colour_map;
+  return o;
+}
+
+void FirstFrameChoices::before(const FrameSnapshot& f, RenderOptions& o) {
+  if (camera_done_) return;
+  camera_done_ = true;
+  if (o.camera.mode != Camera::Mode::fit) return;
+  const double dy = o.camera.follow_dy_m;
+  o.camera = fitted_camera(f, o.camera.follow_dx_m, o.width, o.height);
+  o.camera.follow_dy_m = dy;
+}
+
+void FirstFrameChoices::after(const FrameLayout& l, RenderOptions& o) {
+  // the first frame with chains drawn chooses (a frame without contacts has no scale to keep)
+  if (scale_done_ || l.chains_drawn == 0) return;
+  scale_done_ = true;
+  if (!(o.force_scale_N_per_px > 0) && l.force_scale_N_per_px > 0) o.force_scale_N_per_px = l.force_scale_N_per_px;
 }
 
 }  // namespace ss::app

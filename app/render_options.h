@@ -7,6 +7,7 @@
 
 #include "render/context.h"
 #include "render/renderer.h"
+#include "physics/scene/scene.h"
 
 namespace ss::app {
 
@@ -20,10 +21,30 @@ std::set<std::string> parse_layers(const std::string& s);
 // --size WxH: positive integers, at most 16384 each.
 void parse_size(const std::string& s, int& width, int& height);
 
-// --camera follow:WIDTH_mm[,DX_mm] | fixed:X0,X1,Y0,Y1_mm (the trailing "_mm" is optional).
+// --camera follow:WIDTH_mm[,DX_mm[,DY_mm]] | fit[:DX_mm[,DY_mm]] | fixed:X0,X1,Y0,Y1_mm (the
+// trailing "_mm" is optional).
 // follow: a view WIDTH mm wide centred on the slider (+ DX mm), its bottom half a grain below the
-// lowest grain. fixed: the box [X0, X1] x [Y0, Y1] mm, centred and scaled to fit an image of
-// width_px x height_px (the image's aspect ratio decides which side of the box gets a margin).
+// lowest grain (+ DY mm, either way). fit: the same, with the width and height fitted to the bed
+// and the slider (render/renderer.h, fitted_camera). fixed: the box [X0, X1] x [Y0, Y1] mm,
+// centred and scaled to fit an image of width_px x height_px (the image's aspect ratio decides
+// which side of the box gets a margin).
 Camera parse_camera(const std::string& s, int width_px, int height_px);
+
+// The scene's [output] picture settings as render options: layers, size, backend, the camera
+// (view_width_mm, view_dx_mm, view_dy_mm, view_fit), the force chains' scale and threshold, the
+// speed colour map and its top. Throws std::invalid_argument for a value the renderer refuses.
+RenderOptions scene_render_options(const Scene& s);
+
+// What a series of frames (a video, a folder, a run's frames) takes from its first frame so that
+// every frame is drawn alike: a fitted camera's box, and the automatic force-chain width scale.
+// before() ahead of each render, after() with the frame's layout.
+class FirstFrameChoices {
+ public:
+  void before(const FrameSnapshot& f, RenderOptions& o);
+  void after(const FrameLayout& l, RenderOptions& o);
+
+ private:
+  bool camera_done_ = false, scale_done_ = false;
+};
 
 }  // namespace ss::app

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/common.h"
+#include "app/render_options.h"
 #include "app/replay.h"
 #include "physics/analysis/coarse_grain.h"
 #include "physics/io/recording.h"
@@ -100,6 +101,7 @@ int claim_clear(const std::string& dir) {
 struct FrameWriter::Impl {
   std::unique_ptr<Renderer> renderer;
   RenderOptions opt;
+  FirstFrameChoices first;  // the fitted camera and the force scale, kept for every frame
   Image image;
   FrameAverages averages;
   std::unique_ptr<RecordingWriter> recording;
@@ -122,11 +124,7 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   if (s.output.frames_every_m <= 0 && s.output.recording_every_m <= 0) return;
   impl_ = new Impl;
   auto& o = impl_->opt;
-  o.layers = std::set<std::string>(s.output.layers.begin(), s.output.layers.end());
-  o.width = s.output.width_px;
-  o.height = s.output.height_px;
-  o.camera = Camera::follow(s.output.view_width_m);
-  o.backend = parse_backend(s.output.gl);
+  o = scene_render_options(s);
   o.validate();
   impl_->averages.reset(o.layers, frame_flow_params(s));
   for (const auto& w : layer_warnings(o.layers)) std::fprintf(stderr, "sandslider: warning: %s\n", w.c_str());
@@ -170,7 +168,8 @@ void FrameWriter::frame(const World& w, const Tool& tool, double x_m, double due
   if (!want_frame && !want_record) return;
   try {
     const double tx = tool.pose().x_m;
-    const FrameSnapshot snap = make_snapshot(w, &tool, tx - half, tx + half);
+    FrameSnapshot snap = make_snapshot(w, &tool, tx - half, tx + half);
+    snap.travel_m = x_m;
     if (want_record) {
       impl_->recording->append(snap, x_m);
       impl_->next_record = (std::floor(due_m / re + tol) + 1) * re;
@@ -179,8 +178,11 @@ void FrameWriter::frame(const World& w, const Tool& tool, double x_m, double due
     impl_->next_frame = (std::floor(due_m / fe + tol) + 1) * fe;
     impl_->averages.add(snap);
     if (!impl_->renderer) impl_->renderer = std::make_unique<Renderer>();
+    impl_->first.before(snap, impl_->opt);
+    FrameLayout layout;
     impl_->renderer->render_into(impl_->image, snap, impl_->opt, impl_->averages.flow(),
-                                 impl_->averages.tool_forces());
+                                 impl_->averages.tool_forces(), &layout);
+    impl_->first.after(layout, impl_->opt);
     Image& img = impl_->image;
     img.set_text("scene", scene_.name);
     img.set_text("time_s", std::to_string(snap.time_s));

@@ -126,6 +126,7 @@ const FrameSnapshot& Shell::Impl::frame() {
     if (kind == Kind::scene) {
       ensure_built();
       snap = make_snapshot(ex->world(), &ex->slider());
+      snap->travel_m = ex->travel_m();
     } else if (kind == Kind::recording) {
       snap = rec->read(frame_k);
     } else {

@@ -63,13 +63,7 @@ TraceRow trace_row_from_frame(const FrameSnapshot& f, double x_m, double y0_m, d
     r.theta_deg = f.tool_theta_rad * 180.0 / M_PI;
     r.h_mm = (dy - 0.5 * slider_length_m * std::sin(f.tool_theta_rad)) * 1e3;
   }
-  const double vth = f.heap_speed_fraction * f.drive_speed_m_s, v2 = vth * vth;
-  int n = 0;
-  for (size_t i = 0; i < f.grain_count(); ++i)
-    if ((i >= f.active.size() || f.active[i]) && !(i < f.fixed.size() && f.fixed[i]) &&
-        f.vx_m_s[i] * f.vx_m_s[i] + f.vy_m_s[i] * f.vy_m_s[i] > v2)
-      ++n;
-  r.heap = n;
+  r.heap = f.heap_grains();
   return r;
 }
 
@@ -111,7 +105,8 @@ Range padded_range(const std::vector<double>& v, bool from_zero) {
 
 }  // namespace
 
-Image teaching_plot(const Traces& t, double x_now_mm, double x_min_mm, double x_max_mm, int width, int height) {
+Image teaching_plot(const Traces& t, double x_now_mm, double x_min_mm, double x_max_mm, int width, int height,
+                    const TraceRow* now) {
   if (width < 200 || height < 120)
     throw std::invalid_argument("teaching layout: the plot needs at least 200 x 120 pixels, got " + std::to_string(width) +
                                 " x " + std::to_string(height) + " (give a larger --size)");
@@ -189,6 +184,10 @@ Image teaching_plot(const Traces& t, double x_now_mm, double x_min_mm, double x_
       pls.width(2.0);
       if (n_now > 1) pls.line(static_cast<PLINT>(n_now), x.data(), y.data());
       PLFLT lx = x.back(), ly = y.back();
+      if (now) {
+        const double v[4] = {now->y_mm, now->theta_deg, now->h_mm, now->heap};
+        if (std::isfinite(v[p])) lx = now->x_mm, ly = v[p];
+      }
       pls.schr(0, 1.5 * ch);
       pls.string(1, &lx, &ly, "#(850)");  // a dot at the present value
       pls.schr(0, ch);

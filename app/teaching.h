@@ -4,6 +4,7 @@
 // traces grow with the animation. docs/teaching.md.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ struct TraceRow {
 struct Traces {
   std::vector<TraceRow> rows;  // in the order of x
   std::string source;          // where they come from, for messages and PNG text
+  double y0_m = std::numeric_limits<double>::quiet_NaN();  // the resting altitude, when known
 };
 
 // The run's signals.csv (columns x_mm, y_minus_y0_mm, theta_deg, h_rear_minus_h0_mm,
@@ -32,9 +34,13 @@ Traces traces_from_signals_csv(const std::string& path);
 TraceRow trace_row_from_frame(const FrameSnapshot& f, double x_m, double y0_m, double slider_length_m);
 
 // The four panels, stacked, x from x_min_mm to x_max_mm, each trace drawn up to x_now_mm with a
-// dot at its last point. The y ranges come from all the rows (so the axes stay still while the
-// traces grow). Throws std::invalid_argument for a size below 200 x 120.
-Image teaching_plot(const Traces& t, double x_now_mm, double x_min_mm, double x_max_mm, int width, int height);
+// dot at the present value and the value written at the panel's top right. The present value is
+// the rendered frame's own (`now`, from trace_row_from_frame: the same S_h as the heap legend
+// above it) when given, else the last row drawn; y and h need a known y0 (NaN in now: the row's).
+// The y ranges come from all the rows (so the axes stay still while the traces grow). Throws
+// std::invalid_argument for a size below 200 x 120.
+Image teaching_plot(const Traces& t, double x_now_mm, double x_min_mm, double x_max_mm, int width, int height,
+                    const TraceRow* now = nullptr);
 
 // How a teaching frame of the given height is split: the scene's height (even, about 55 %);
 // the plot gets the rest.

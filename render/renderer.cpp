@@ -15,6 +15,30 @@
 
 namespace ss {
 
+Camera fitted_camera(const FrameSnapshot& s, double dx_m, int width_px, int height_px) {
+  const double d = s.mean_diameter_m > 0 ? s.mean_diameter_m : 0.5e-3;
+  const size_t n = s.grain_count();
+  double ymin = 1e300, ytop = -1e300, xlo = 1e300, xhi = -1e300;
+  for (const auto& k : s.tool_disks) {
+    ytop = std::max(ytop, k.y_m + k.r_m);
+    xlo = std::min(xlo, k.x_m - k.r_m);
+    xhi = std::max(xhi, k.x_m + k.r_m);
+  }
+  const double length = xhi > xlo ? xhi - xlo : 40 * d;
+  const double cx = s.has_tool ? s.tool_x_m : 0.0;
+  for (size_t g = 0; g < n; ++g) {
+    ymin = std::min(ymin, s.y_m[g] - s.r_m[g]);
+    if (!s.has_tool || std::fabs(s.x_m[g] - cx) < length) ytop = std::max(ytop, s.y_m[g] + s.r_m[g]);
+  }
+  if (ymin > ytop) ymin = 0, ytop = 20 * d;  // an empty snapshot: any sensible box
+  const double lo = ymin - 0.5 * d, hi = ytop + 3 * d;
+  const double aspect = static_cast<double>(width_px) / std::max(1, height_px);
+  Camera c = Camera::follow(std::max((hi - lo) * aspect, 1.2 * length), dx_m);
+  const double view_h = c.width_m / aspect;
+  c.follow_y0_m = lo - 0.5 * std::max(0.0, view_h - (hi - lo));
+  return c;
+}
+
 void RenderOptions::validate() const {
   for (const auto& l : layers)
     if (!layer_names().count(l)) {
@@ -529,13 +553,18 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   const double d_mean = s.mean_diameter_m > 0 ? s.mean_diameter_m : 0.5e-3;
 
   // ---- camera
+  Camera cam = opt.camera;
+  if (cam.mode == Camera::Mode::fit) {
+    cam = fitted_camera(s, opt.camera.follow_dx_m, W, H);
+    cam.follow_dy_m = opt.camera.follow_dy_m;
+  }
   FrameLayout L;
-  L.view_width_m = opt.camera.width_m;
-  L.view_height_m = opt.camera.width_m * H / W;
-  L.px_per_m = W / opt.camera.width_m;
-  if (opt.camera.mode == Camera::Mode::fixed) {
-    L.view_x0_m = opt.camera.x0_m;
-    L.view_y0_m = opt.camera.y0_m;
+  L.view_width_m = cam.width_m;
+  L.view_height_m = cam.width_m * H / W;
+  L.px_per_m = W / cam.width_m;
+  if (cam.mode == Camera::Mode::fixed) {
+    L.view_x0_m = cam.x0_m;
+    L.view_y0_m = cam.y0_m;
   } else {
     double cx = 0;
     if (s.has_tool) {
@@ -544,15 +573,16 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
       for (size_t g = 0; g < n; ++g) cx += s.x_m[g];
       cx /= n;
     }
-    cx += opt.camera.follow_dx_m;
+    cx += cam.follow_dx_m;
     L.view_x0_m = cx - 0.5 * L.view_width_m;
-    if (!std::isnan(opt.camera.follow_y0_m)) {
-      L.view_y0_m = opt.camera.follow_y0_m;
+    if (!std::isnan(cam.follow_y0_m)) {
+      L.view_y0_m = cam.follow_y0_m;
     } else {
       double ymin = n ? 1e300 : 0.0;
       for (size_t g = 0; g < n; ++g) ymin = std::min(ymin, s.y_m[g] - s.r_m[g]);
       L.view_y0_m = ymin - 0.5 * d_mean;
     }
+    L.view_y0_m += cam.follow_dy_m;
   }
   const double vx0 = L.view_x0_m;
 
@@ -610,14 +640,23 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   I.ctx->read_rgba(img);
   const double read_ms = ms_since(t_read);
 
+  img.text.clear();  // a reused image: nothing of the last frame's text stays
   img.set_text("scene", s.scene_name);
   img.set_text("time_s", fmt("%.9g", s.time_s));
-  img.set_text("x_mm", fmt("%.6f", (s.has_tool ? s.tool_x_m : vx0 + 0.5 * L.view_width_m) * 1e3));
+  // the travel when known (signals.csv's x), else the slider's (or the view's) position
+  img.set_text("x_mm", fmt("%.6f", (std::isfinite(s.travel_m) ? s.travel_m
+                                    : s.has_tool            ? s.tool_x_m
+                                                            : vx0 + 0.5 * L.view_width_m) * 1e3));
   img.set_text("version", SANDSLIDER_VERSION);
   std::string layers;
   for (const auto& l : opt.layers) layers += (layers.empty() ? "" : ",") + l;
   img.set_text("layers", layers);
   img.set_text("backend", backend_name(opt.backend));
+  // what the picture's scales were, so that frames of one video can be checked alike
+  img.set_text("view_mm", fmt("%.6g", L.view_x0_m * 1e3) + "," + fmt("%.6g", (L.view_x0_m + L.view_width_m) * 1e3) +
+                              "," + fmt("%.6g", L.view_y0_m * 1e3) + "," +
+                              fmt("%.6g", (L.view_y0_m + L.view_height_m) * 1e3));
+  if (L.force_scale_N_per_px > 0) img.set_text("force_scale_N_per_px", fmt("%.9g", L.force_scale_N_per_px));
   if (layout_out) *layout_out = L;
   if (timings) *timings = {build_ms, draw_ms, read_ms};
 }

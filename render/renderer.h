@@ -18,7 +18,9 @@
 namespace ss {
 
 struct Camera {
-  enum class Mode { follow_slider, fixed };
+  // fit: follow_slider with the width and bottom of fitted_camera() on each frame (a video keeps
+  // the first frame's: see app/render_options.h, FirstFrameChoices)
+  enum class Mode { follow_slider, fixed, fit };
   Mode mode = Mode::follow_slider;
   double width_m = 0.06;       // width of the view (both modes); height = width * h / w
   // fixed: lower-left corner of the view
@@ -28,6 +30,7 @@ struct Camera {
   // diameter below the lowest grain.
   double follow_dx_m = 0.0;
   double follow_y0_m = std::nan("");
+  double follow_dy_m = 0.0;    // follow_slider: the bottom edge this much higher (either way)
 
   static Camera follow(double width_m, double dx_m = 0.0) {
     Camera c;
@@ -42,6 +45,14 @@ struct Camera {
     return c;
   }
 };
+
+// A camera that follows the slider (+ dx_m) and is fitted, on this frame, to the bed and the slider:
+// the bottom edge half a grain below the lowest grain, the top three grains above the highest point
+// of the slider and of the grains within a slider length of it, and the width from the image's
+// aspect ratio, but at least 1.2 slider lengths (the whole slider in view), the box centred
+// vertically when that width leaves room. Kept for a whole video, it does not jitter with the
+// slider's motion.
+Camera fitted_camera(const FrameSnapshot& s, double dx_m, int width_px, int height_px);
 
 // The layer names, sorted (the layers and their order: render/layer.h, layer_table()). heap and
 // speed both recolour the grains; with both, heap grains are red and the others are coloured by

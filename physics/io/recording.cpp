@@ -657,6 +657,7 @@ FrameSnapshot RecordingReader::read(size_t k) const {
   }
   FrameSnapshot f = decode_frame(raw, where);
   f.scene_name = meta_.at("scene_name").get<std::string>();
+  f.travel_m = fi.travel_x_m;
   return f;
 }
 

@@ -11,4 +11,8 @@ namespace ss {
 inline constexpr std::string_view kLayerNames[] = {"grains",      "slider",        "forces", "heap",   "speed",
                                                    "streamlines", "slider_forces", "grid",   "overlay"};
 
+// The sequential colour maps of the speed layer (output.colour_map, render --colour-map); the
+// renderer's colormap_names() holds them (tests/render/test_layers.cpp checks it).
+inline constexpr std::string_view kSpeedColourMaps[] = {"viridis", "grey"};
+
 }  // namespace ss

@@ -461,6 +461,31 @@ const std::vector<KeyDef>& core_keys() {
         "the same pixels on llvmpipe (`run --gl` overrides it)",
         kGl, [](const Scene& s) { return s.output.gl == "egl" ? 1 : 0; },
         [](Scene& s, int v) { s.output.gl = std::string(kGl[v]); }),
+      F("output", "view_dx_mm", "mm", mm, closed(-1e6, 1e6), "the camera's centre this far ahead of the slider",
+        [](Scene& s) -> double& { return s.output.view_dx_m; }),
+      F("output", "view_dy_mm", "mm", mm, closed(-1e6, 1e6),
+        "the camera's bottom edge this far above its default, half a grain below the lowest grain",
+        [](Scene& s) -> double& { return s.output.view_dy_m; }),
+      B("output", "view_fit",
+        "fit the camera to the bed and the slider (render --camera fit): from the floor to a few grains above the "
+        "slider, at least 1.2 slider lengths wide, chosen on the first frame and then kept; view_width_mm is ignored",
+        [](Scene& s) -> bool& { return s.output.view_fit; }),
+      F("output", "force_scale_N_per_px", "N/px", 1, ge(0, 1e6),
+        "force chains: the force drawn 1 px wide (0 = chosen on the first frame so that the 95th percentile is "
+        "0.35 d wide, then kept for every frame)",
+        [](Scene& s) -> double& { return s.output.force_scale_N_per_px; }),
+      F("output", "force_threshold_N", "N", 1, ge(0, 1e6), "force chains: contacts below this force are not drawn",
+        [](Scene& s) -> double& { return s.output.force_threshold_N; }),
+      F("output", "speed_max_mm_s", "mm/s", mm, ge(0, 1e6),
+        "speed layer: the speed at the top of the colour map (0 = the drive speed)",
+        [](Scene& s) -> double& { return s.output.speed_max_m_s; }),
+      E("output", "colour_map", "speed layer: the colour map", kSpeedColourMaps,
+        [](const Scene& s) {
+          for (size_t i = 0; i < std::size(kSpeedColourMaps); ++i)
+            if (kSpeedColourMaps[i] == s.output.colour_map) return static_cast<int>(i);
+          return 0;
+        },
+        [](Scene& s, int v) { s.output.colour_map = std::string(kSpeedColourMaps[v]); }),
   };
   return keys;
 }

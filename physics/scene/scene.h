@@ -125,6 +125,17 @@ struct OutputParams {
   double fps = 30.0;
   double recording_every_m = 0.0;        // 0 = no recording
   std::string gl = "osmesa";             // OpenGL backend of the frames: "osmesa" | "egl"
+  // the camera: follows the slider, shifted by view_dx_m; its bottom view_dy_m above half a grain
+  // below the lowest grain, or with view_fit the bed and the slider fill the height
+  double view_dx_m = 0.0;
+  double view_dy_m = 0.0;
+  bool view_fit = false;
+  // pictures: the force chains' width scale (0 = chosen on the first frame, then kept), the
+  // smallest force drawn, the speed at the top of the colour map (0 = the drive speed) and the map
+  double force_scale_N_per_px = 0.0;
+  double force_threshold_N = 0.0;
+  double speed_max_m_s = 0.0;
+  std::string colour_map = "viridis";
 };
 
 struct Scene {

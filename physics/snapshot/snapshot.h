@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,9 @@ struct FrameSnapshot {
   std::string scene_name;
   double time_s = 0.0;
   uint64_t step = 0;
+  // the drive distance travelled when the frame was taken (signals.csv's x_mm, in m); NaN when not
+  // known (a snapshot of a world without a run)
+  double travel_m = std::numeric_limits<double>::quiet_NaN();
   double drive_speed_m_s = 0.0;      // v, for the heap threshold and the tool's frame
   double heap_speed_fraction = 0.625;
   double pressure_Pa = 0.0;
@@ -50,6 +54,20 @@ struct FrameSnapshot {
 
   size_t grain_count() const { return x_m.size(); }
   int32_t id_of(size_t i) const { return grain_id.empty() ? static_cast<int32_t>(i) : grain_id[i]; }
+
+  // A heap grain: one the run integrates (active), not a floor grain, faster than
+  // heap_speed_fraction x v. The run's S_h counts these; the heap layer colours them and its
+  // legend counts them over the whole snapshot, so that the two agree.
+  bool is_heap_grain(size_t i) const {
+    const double vth = heap_speed_fraction * drive_speed_m_s;
+    return vth > 0 && (i >= active.size() || active[i]) && !(i < fixed.size() && fixed[i]) &&
+           vx_m_s[i] * vx_m_s[i] + vy_m_s[i] * vy_m_s[i] > vth * vth;
+  }
+  int heap_grains() const {
+    int n = 0;
+    for (size_t i = 0; i < grain_count(); ++i) n += is_heap_grain(i) ? 1 : 0;
+    return n;
+  }
 };
 
 }  // namespace ss

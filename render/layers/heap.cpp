@@ -1,5 +1,5 @@
-// heap: loose grains faster than heap_speed_fraction of the drive speed drawn red (after speed,
-// so a heap grain is red with speed on); legend: the threshold and the count.
+// heap: the heap grains (FrameSnapshot::is_heap_grain, the run's S_h) drawn red (after speed, so
+// a heap grain is red with speed on); legend: the threshold and the count S_h.
 #include "render/layer.h"
 #include "render/layers/legend_text.h"
 
@@ -11,24 +11,18 @@ const Rgba kHeap{220, 30, 30, 255};
 const Rgba kHeapRim{160, 20, 20, 255};
 
 struct Heap : Layer {
-  double thr = 0;
-  void begin(Frame& f) override { thr = f.s.heap_speed_fraction * f.s.drive_speed_m_s; }
-  void tint(Frame& f, size_t, double v, Rgba& fill, Rgba& rim) override {
-    if (v > thr && thr > 0) {
+  // the count is the run's S_h over the whole snapshot (the grains in view may be fewer)
+  void begin(Frame& f) override { f.layout.heap_grains = static_cast<size_t>(f.s.heap_grains()); }
+  void tint(Frame& f, size_t g, double, Rgba& fill, Rgba& rim) override {
+    if (f.s.is_heap_grain(g)) {
       fill = kHeap;
       rim = kHeapRim;
-      ++f.layout.heap_grains;
     }
   }
-  void draw(Frame& f) override {
-    if (f.on("grains")) return;  // counted by tint() (grains in view)
-    const FrameSnapshot& s = f.s;
-    for (size_t g = 0; g < s.grain_count(); ++g)
-      if (!(g < s.fixed.size() && s.fixed[g]) && std::hypot(s.vx_m_s[g], s.vy_m_s[g]) > thr && thr > 0) ++f.layout.heap_grains;
-  }
   void legend(const Frame& f, std::vector<LegendRow>& rows) override {
+    const double thr = f.s.heap_speed_fraction * f.s.drive_speed_m_s;
     LegendRow r{LegendRow::disk,
-                "heap: |v| > " + num(100 * f.s.heap_speed_fraction) + " % of v = " + num(thr * 1e3) + " mm/s (" +
+                "heap: |v| > " + num(100 * f.s.heap_speed_fraction) + " % of v = " + num(thr * 1e3) + " mm/s (S_h = " +
                     std::to_string(f.layout.heap_grains) + ")"};
     r.col = kHeap;
     r.rim = kHeapRim;

@@ -24,7 +24,9 @@ struct Overlay : Layer {
 
     // info text, top left
     std::string info = "t = " + fmt("%.4f", s.time_s) + " s";
-    if (s.has_tool) info += "    x = " + fmt("%.2f", s.tool_x_m * 1e3) + " mm";
+    // the slider's travel when known: the x of signals.csv and of the teaching traces' axis
+    if (std::isfinite(s.travel_m)) info += "    travel x = " + fmt("%.2f", s.travel_m * 1e3) + " mm";
+    else if (s.has_tool) info += "    slider at x = " + fmt("%.2f", s.tool_x_m * 1e3) + " mm";
     if (s.pressure_Pa > 0) info += "    P = " + fmt("%.1f", s.pressure_Pa) + " Pa";
     {
       const int w = static_cast<int>(std::ceil(A.text_width(info)));

@@ -167,6 +167,23 @@ TEST(Figure, BadInputIsRefusedWithOneLine) {
     EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.args << "\n" << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   }
+  // a pressure sweep (every point at dx = 0) drawn as the push figure: refused, naming the kind
+  // that fits; the pressure figure of the same file is drawn
+  {
+    const fs::path pd = tmpdir("pressure_only");
+    std::ofstream o(pd / "points.csv");
+    o << "point,push_dx_mm,push_dy_mm,pressure_Pa,n_ok,amplitude_mm_mean,amplitude_mm_std,slider_length_mm,"
+         "lambda_over_l_mean,lambda_over_l_std,a_over_l_mean,a_over_l_std,fraction_unstable\n";
+    for (int k = 0; k < 4; ++k) o << k << ",0,0," << 10 * (k + 1) << ",4,0.5,0.1,12,4,0.2,0.04,0.01,1\n";
+    o.close();
+    const Result push = sh("figure " + pd.string() + " --kind push --out " + (pd / "p.png").string());
+    EXPECT_EQ(push.code, 2) << push.out;
+    EXPECT_NE(push.out.find("same push_dx_mm (0)"), std::string::npos) << push.out;
+    EXPECT_NE(push.out.find("--kind pressure"), std::string::npos) << push.out;
+    EXPECT_EQ(std::count(push.out.begin(), push.out.end(), '\n'), 1) << push.out;
+    EXPECT_FALSE(fs::exists(pd / "p.png"));
+    EXPECT_EQ(sh("figure " + pd.string() + " --kind pressure --out " + (pd / "q.png").string()).code, 0);
+  }
   const Result k = sh("figure " + d.string() + " --kind fig7");
   EXPECT_EQ(k.code, 2) << k.out;
   EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6)"), std::string::npos) << k.out;

@@ -297,6 +297,63 @@ TEST_F(Replay, ExportedDumpsParseAndTheirForcesAreTheRecordings) {
 // A value mistake on the command line of render or export exits 1, as every command-line mistake
 // does (README); a recording that cannot be read is bad input, exit 2. One error line each, and no
 // output made.
+// The picture's scales are the same on every frame of a series: the force chains' width scale
+// (chosen on the first frame, or given), and a fitted camera's box; a raised camera moves by what
+// was asked; a view wider than the recording says so.
+TEST_F(Replay, PictureScalesHoldForEveryFrame) {
+  auto texts = [](const fs::path& d, const std::string& key) {
+    std::vector<std::string> v;
+    for (const auto& n : pngs(d)) v.push_back(ss::read_png((d / n).string()).text_value(key));
+    return v;
+  };
+  auto box = [](const std::string& s) {
+    std::vector<double> v;
+    std::stringstream in(s);
+    for (std::string c; std::getline(in, c, ',');) v.push_back(std::stod(c));
+    return v;
+  };
+  const fs::path d = tmpdir("scales");
+  ASSERT_EQ(sh("render " + rec() + " --out " + (d / "auto").string() + " -q").code, 0);
+  const auto autos = texts(d / "auto", "force_scale_N_per_px");
+  ASSERT_EQ(autos.size(), 10u);
+  ASSERT_FALSE(autos[0].empty());
+  for (const auto& s : autos) EXPECT_EQ(s, autos[0]) << "one scale for the whole series";
+  ASSERT_EQ(sh("render " + rec() + " --force-scale-N-per-px 2e-6 --frames 0:4 --out " + (d / "given").string() + " -q").code, 0);
+  for (const auto& s : texts(d / "given", "force_scale_N_per_px")) EXPECT_DOUBLE_EQ(std::stod(s), 2e-6);
+
+  // the default camera, the same raised by 1 mm, and fitted
+  const Result plain = sh("render " + rec() + " --frames 3 --out " + (d / "plain.png").string() + " -q");
+  const Result up = sh("render " + rec() + " --frames 3 --camera follow:20,0,1 --out " + (d / "up.png").string() + " -q");
+  ASSERT_EQ(plain.code, 0) << plain.out;
+  ASSERT_EQ(up.code, 0) << up.out;
+  const auto b0 = box(ss::read_png((d / "plain.png").string()).text_value("view_mm"));
+  const auto b1 = box(ss::read_png((d / "up.png").string()).text_value("view_mm"));
+  ASSERT_EQ(b0.size(), 4u);
+  ASSERT_EQ(b1.size(), 4u);
+  EXPECT_NEAR(b1[2] - b0[2], 1.0, 1e-4);
+  EXPECT_NEAR(b1[1] - b1[0], 20.0, 1e-4);
+  ASSERT_EQ(sh("render " + rec() + " --camera fit --out " + (d / "fit").string() + " -q").code, 0);
+  const auto fits = texts(d / "fit", "view_mm");
+  ASSERT_EQ(fits.size(), 10u);
+  const auto f0 = box(fits[0]);
+  for (const auto& s : fits) {
+    const auto b = box(s);
+    EXPECT_NEAR(b[2], f0[2], 1e-3) << "the fitted box stays put vertically";
+    EXPECT_NEAR(b[1] - b[0], f0[1] - f0[0], 1e-3);
+  }
+  // the tiny bed (3 mm) and the slider fill more of the height than in the default 20 mm view,
+  // which the whole slider (8 mm and its spatula) still fits in
+  EXPECT_LT(f0[3] - f0[2], 0.85 * (b0[3] - b0[2]));
+  EXPECT_GT(f0[1] - f0[0], 1.2 * 8.0);
+  EXPECT_LT(f0[2], b0[2] + 0.5) << "the floor stays in view";
+  // a view wider than the recording's window: a warning, and the picture
+  const Result wide = sh("render " + rec() + " --frames 3 --camera follow:40 --out " + (d / "wide.png").string());
+  EXPECT_EQ(wide.code, 0) << wide.out;
+  EXPECT_NE(wide.out.find("wider than the recorded window"), std::string::npos) << wide.out;
+  const Result narrow = sh("render " + rec() + " --frames 3 --camera follow:20 --out " + (d / "narrow.png").string());
+  EXPECT_EQ(narrow.out.find("wider than the recorded window"), std::string::npos) << narrow.out;
+}
+
 TEST_F(Replay, CommandLineMistakesExit1AndBadInputExit2) {
   const fs::path d = tmpdir("bad");
   struct Case {
@@ -318,6 +375,13 @@ TEST_F(Replay, CommandLineMistakesExit1AndBadInputExit2) {
       {"render " + rec() + " --size 12by3" + out, "--size 12by3", 1},
       {"render " + rec() + " --size 321x240" + mp4, "even", 1},
       {"render " + rec() + " --camera sideways" + out, "--camera sideways", 1},
+      {"render " + rec() + " --camera fit:1,2,3" + out, "fit takes nothing, DX or DX,DY", 1},
+      {"render " + rec() + " --camera follow:1e9" + out, "out of range", 1},
+      {"render " + rec() + " --camera follow:20,0,0,0" + out, "follow takes WIDTH", 1},
+      {"render " + rec() + " --force-scale-N-per-px -1" + out, "--force-scale-N-per-px -1", 1},
+      {"render " + rec() + " --force-threshold-N abc" + out, "--force-threshold-N abc", 1},
+      {"render " + rec() + " --speed-max-mm-s nan" + out, "--speed-max-mm-s nan", 1},
+      {"render " + rec() + " --colour-map rainbow" + out, "one of viridis, grey", 1},
       {"render " + rec() + " --gl vulkan" + out, "vulkan", 1},
       {"render " + rec() + " --fps 1000" + mp4, "--fps", 1},
       {"render " + rec() + " --crf 99" + mp4, "--crf 99", 1},
