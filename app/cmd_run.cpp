@@ -208,6 +208,7 @@ void run_run(RunArgs a) {
   try {
     write_signals_csv(out + "/signals.csv", res.signals);
     write_topography_csv(out + "/topography.csv", res.topography, res.floor);
+    if (scene.output.force_profile) write_text_atomic(out + "/slider_force_profile.csv", force_profile_csv(res.force_profile));
     write_text_atomic(out + "/summary.json", res.summary.dump(2) + "\n");
   } catch (const std::exception& e) {
     // the finished run, kept as a checkpoint at its end when there is room: --resume writes its results

@@ -47,7 +47,7 @@ void write_topography_csv(const std::string& path, const Signal& topo, const Sig
 namespace {
 // What a run writes into its folder (and the temporary files of its atomic writes).
 bool run_output_name(const std::string& n) {
-  static const char* const names[] = {"signals.csv", "topography.csv", "summary.json", "checkpoint.state",
+  static const char* const names[] = {"signals.csv", "topography.csv", "summary.json", "slider_force_profile.csv", "checkpoint.state",
                                       "last_good.state", "recording.ssrec", "video.mp4"};
   for (const char* k : names)
     if (n == k || n.rfind(std::string(k) + ".tmp", 0) == 0) return true;

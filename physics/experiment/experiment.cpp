@@ -133,6 +133,7 @@ void Experiment::prepare(const BedOptions& bed_opt, const ProgressFn& progress) 
     energy_ = std::make_unique<EnergyAccount>();
     energy_->begin(*world_, slider_);
   }
+  if (s.output.force_profile) profile_ = std::make_unique<ForceProfile>(*slider_, s);
   // rest under its own weight, no drive
   // At least rest_time_s, then until the slider is at rest (every point slower than 0.1 mm/s),
   // at most ten times as long: y0 is the altitude of a slider resting on the bed.
@@ -319,6 +320,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     }
     check_above_floor(s, *slider_, travel_m(), w);
     const double drive_x = slider_->drive_v * slider_->drive_t;
+    if (profile_ && drive_x >= s.output.force_profile_from_m) profile_->add(*slider_);
     if (drive_x >= loop_.next_signal) {
       loop_.signals.push_back(sample());
       loop_.next_signal += s.run.signal_every_m;
@@ -419,6 +421,11 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
   j["max_overlap_over_d"] = max_overlap_m_ / d;
   if (energy_) j["energy"] = energy_->report(w, slider_).to_json();
   j["kick"] = kick_summary(res);
+  j["slider_mode"] = slider_mode_name(s.slider.mode);
+  if (profile_) {
+    res.force_profile = profile_->rows(*slider_);
+    j["force_profile_samples"] = profile_->samples();
+  }
   res.summary = j;
   return res;
 }
@@ -481,6 +488,7 @@ void Experiment::save_checkpoint(const std::string& path, const nlohmann::json& 
   for (const auto& r : loop_.signals) rows.push_back(row_to_json(r));
   h["experiment"]["signals"] = rows;
   if (energy_) h["experiment"]["energy"] = energy_->save();
+  if (profile_) h["experiment"]["force_profile"] = profile_->save();
   save_state(*world_, path, h);
 }
 
@@ -515,6 +523,10 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
     if (s.run.energy_balance && e.contains("energy")) {
       ex->energy_ = std::make_unique<EnergyAccount>();
       ex->energy_->load(e.at("energy"), ex->slider_);
+    }
+    if (s.output.force_profile) {
+      ex->profile_ = std::make_unique<ForceProfile>(*ex->slider_, s);
+      if (e.contains("force_profile")) ex->profile_->load(e.at("force_profile"));
     }
   } catch (const nlohmann::json::exception& err) {
     throw StateFileError(path + ": checkpoint header incomplete: " + err.what());

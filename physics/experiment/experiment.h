@@ -17,6 +17,7 @@
 #include "physics/analysis/analysis.h"
 #include "physics/experiment/bed.h"
 #include "physics/analysis/energy.h"
+#include "physics/analysis/force_profile.h"
 #include "physics/scene/scene.h"
 #include "physics/tools/slider.h"
 #include "physics/snapshot/snapshot.h"
@@ -40,6 +41,7 @@ struct ExperimentResult {
   Signal floor;            // the untouched bed over the same range, analysed the same way
   WakeAnalysis wake;
   nlohmann::json summary;  // summary.json
+  std::vector<ForceProfileRow> force_profile;  // output.force_profile: slider_force_profile.csv
 };
 
 // The free surface by Box2D ray casts (one vertical ray per bin centre): the top of the first
@@ -117,6 +119,7 @@ class Experiment {
   double frame_every_m_ = 0;
   FrameFn on_frame_;
   std::unique_ptr<EnergyAccount> energy_;
+  std::unique_ptr<ForceProfile> profile_;  // output.force_profile
   double max_overlap_m_ = 0;  // largest overlap of any step since the slider was placed
 };
 

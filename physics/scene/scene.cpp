@@ -268,7 +268,7 @@ KeyDef E(std::string_view sec, std::string_view name, std::string_view doc,
 constexpr double mm = 1e-3, g = 1e-3, ms = 1e-3;
 
 // Index = SliderMode value.
-constexpr std::string_view kModes[] = {"free", "rotation_locked", "fixed"};
+constexpr std::string_view kModes[] = {"free", "rotation_locked", "fixed", "y_locked"};
 constexpr std::string_view kGl[] = {"osmesa", "egl"};
 // Index = DashpotVelocity value.
 constexpr std::string_view kDashpotVelocity[] = {"half_step", "predicted"};
@@ -388,7 +388,8 @@ const std::vector<KeyDef>& core_keys() {
       B("slider", "lid", "an addition: a lid keeps grains from climbing into the boat",
         [](Scene& s) -> bool& { return s.slider.lid; }),
       E("slider", "mode",
-        "free: y and pitch free; rotation_locked: theta = 0; fixed: theta = 0, y = y0 (scraping)",
+        "free: y and pitch free; rotation_locked: theta = 0; fixed: theta = 0, y = y0 (scraping); y_locked: theta "
+        "free, y held at y0 from the start of the drive",
         kModes, [](const Scene& s) { return static_cast<int>(s.slider.mode); },
         [](Scene& s, int v) { s.slider.mode = static_cast<SliderMode>(v); }),
 
@@ -461,6 +462,13 @@ const std::vector<KeyDef>& core_keys() {
         "the same pixels on llvmpipe (`run --gl` overrides it)",
         kGl, [](const Scene& s) { return s.output.gl == "egl" ? 1 : 0; },
         [](Scene& s, int v) { s.output.gl = std::string(kGl[v]); }),
+      B("output", "force_profile",
+        "write slider_force_profile.csv: the time-averaged normal force on each slider disk against its place along "
+        "the spatula and the plate (docs/analysis.md)",
+        [](Scene& s) -> bool& { return s.output.force_profile; }),
+      F("output", "force_profile_from_mm", "mm", mm, ge(0, 1e6),
+        "the force profile's average starts at this drive distance (< run.distance_mm; skips the start)",
+        [](Scene& s) -> double& { return s.output.force_profile_from_m; }),
   };
   return keys;
 }
@@ -948,6 +956,11 @@ struct Loader {
                          fmt_num(s.run.distance_m / mm, 10));
     }
 
+    if (s.output.force_profile && !(s.output.force_profile_from_m < s.run.distance_m))
+      fail_now(key("output", "force_profile_from_mm"),
+               "must be less than [run] distance_mm = " + fmt_num(s.run.distance_m / mm, 10) +
+                   ": the force profile would average nothing");
+
     if (!s.slider.enabled) return;
     const SliderParams& sl = s.slider;
     const double disk = sl.disk_diameter_ratio * d;
@@ -1031,6 +1044,8 @@ std::string compose(const std::string& file, const std::string& key, const std::
 }
 
 }  // namespace
+
+std::string slider_mode_name(SliderMode m) { return std::string(kModes[static_cast<int>(m)]); }
 
 SceneError::SceneError(std::string file_, std::string key_, std::string value_, const std::string& what)
     : std::runtime_error(compose(file_, key_, value_, what)),

@@ -60,7 +60,10 @@ struct ContactParams {
   std::map<std::string, double, std::less<>> values;
 };
 
-enum class SliderMode { Free, RotationLocked, Fixed };
+enum class SliderMode { Free, RotationLocked, Fixed, YLocked };
+
+// The scene's name of a mode ("free", "rotation_locked", "fixed", "y_locked").
+std::string slider_mode_name(SliderMode m);
 
 struct SliderParams {
   bool enabled = false;                  // a scene without [slider] is a bed only
@@ -125,6 +128,8 @@ struct OutputParams {
   double fps = 30.0;
   double recording_every_m = 0.0;        // 0 = no recording
   std::string gl = "osmesa";             // OpenGL backend of the frames: "osmesa" | "egl"
+  bool force_profile = false;            // write slider_force_profile.csv (the mean force on each slider disk)
+  double force_profile_from_m = 0.0;     // ... averaged from this drive distance on
 };
 
 struct Scene {

@@ -328,6 +328,11 @@ void Slider::start_drive(double speed_m_s) {
   drive_v = speed_m_s;
   drive_t = 0.0;
   driving = true;
+  if (mode_ == SliderMode::YLocked) {
+    // the height the slider rested at is held from now on
+    fixed_y_ = y;
+    vy = com_bx_ * std::cos(theta) * omega;
+  }
 }
 
 void Slider::set_state(const World& w, double x_m, double y_m, double theta_rad, double vx_m_s, double vy_m_s,
@@ -369,7 +374,18 @@ void Slider::accelerations(double& ax, double& ay, double& alpha) const {
       alpha -= rx * f / inertia_;
     }
   }
-  if (mode_ != SliderMode::Free) alpha = 0.0;
+  if (y_held()) {
+    // The plate middle slides on a vertical line at fixed_y_: the line's force F_c (vertical, at the
+    // plate middle) makes the centre of mass, b = com_bx_ ahead of it, move as y_c = y + b sin(theta):
+    //   m a_yc = F_y - m g + F_c,  a_yc = b (cos(theta) alpha - sin(theta) omega^2),
+    //   I alpha = tau - b cos(theta) F_c
+    // => alpha (I + m b^2 cos^2) = tau + b cos (m b sin omega^2 + F_y - m g). F_c does no work.
+    const double b = com_bx_, fy_net = mass_ * (ay + gravity_);  // F_y: grains and kick
+    alpha = (alpha * inertia_ + b * c * (mass_ * b * s * omega * omega + fy_net - mass_ * gravity_)) /
+            (inertia_ + mass_ * b * b * c * c);
+    ay = b * (c * alpha - s * omega * omega);
+  }
+  if (mode_ == SliderMode::RotationLocked || mode_ == SliderMode::Fixed) alpha = 0.0;
   if (mode_ == SliderMode::Fixed) ay = 0.0;
 }
 
@@ -399,6 +415,10 @@ void Slider::first_half(World& w, double dt) {
     // imposed: lowered at kFixedLoweringSpeed to fixed_y_, then held; vy is that motion's
     y = std::max(fixed_y_, y_before - kFixedLoweringSpeed * dt);
     vy = (y - y_before) / dt;
+  }
+  if (y_held()) {
+    y = fixed_y_;
+    vy = com_bx_ * std::cos(theta) * omega;  // of the centre of mass, which turns about the plate middle
   }
   if (driving) drive_t += dt;
   update_disks();
@@ -663,7 +683,8 @@ void Slider::second_half(World&, double dt) {
   vx += h * ax;
   vy += h * ay;
   omega += h * al;
-  if (mode_ != SliderMode::Free) omega = 0.0;
+  if (mode_ == SliderMode::RotationLocked || mode_ == SliderMode::Fixed) omega = 0.0;
+  if (y_held()) vy = com_bx_ * std::cos(theta) * omega;
 }
 
 }  // namespace ss

@@ -94,6 +94,9 @@ class Slider final : public Tool {
   static constexpr double kFixedLoweringSpeed = 10e-3;  // [m/s]
   bool lowering() const { return mode_ == SliderMode::Fixed && y > fixed_y_; }
   double fixed_y() const { return fixed_y_; }
+  // mode y_locked, once the drive has started: the plate middle's height is held at fixed_y_, the
+  // pitch is free (the rest before the drive is free, so that y0 is where the slider settled)
+  bool y_held() const { return mode_ == SliderMode::YLocked && driving; }
 
   // touching slider-grain pairs of the last force evaluation (for snapshots)
   using Contact = ToolContact;

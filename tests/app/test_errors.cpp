@@ -280,6 +280,9 @@ std::vector<Case> cases() {
                {"bad.toml", "[contact] restitution = 1.5", "(0, 1]"}});
   c.push_back({"polydispersity-1", "polydispersity 1 (grains of zero size)", {{"bad.toml", "[grains]\npolydispersity = 1\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[grains] polydispersity = 1", "[0, 1)"}});
+  c.push_back({"force-profile-after-the-drive", "a force profile that would start after the drive",
+               {{"bad.toml", "[run]\ndistance_mm = 50\n[output]\nforce_profile = true\nforce_profile_from_mm = 60\n"}},
+               {"run", "bad.toml"}, 2, {"bad.toml", "[output] force_profile_from_mm = 60", "distance_mm = 50"}});
   c.push_back({"angle-out-of-range", "a spatula angle past 180 degrees", {{"bad.toml", "[slider]\nfront_angle_deg = 190\n"}},
                {"run", "bad.toml"}, 2, {"bad.toml", "[slider] front_angle_deg = 190", "(0, 180) (deg)"}});
   c.push_back({"nan-value", "NaN through --set", {{"tiny.toml", tiny}}, {"run", "tiny.toml", "--set", "slider.push_dx_mm=nan"}, 2,

@@ -224,6 +224,7 @@ TEST(SceneOverrides, WinOverTheFile) {
   // Quoted strings, and arrays whose quotes the shell removed.
   const Scene q = parse_scene("", kOrigin, {"slider.mode=\"rotation_locked\"", "output.layers=[grains,heap]"});
   EXPECT_EQ(q.slider.mode, ss::SliderMode::RotationLocked);
+  EXPECT_EQ(parse_scene("", kOrigin, {"slider.mode=y_locked"}).slider.mode, ss::SliderMode::YLocked);
   EXPECT_EQ(q.output.layers, (std::vector<std::string>{"grains", "heap"}));
 
   // The last override of a key wins; a bad file value that is overridden is not an error.
@@ -372,6 +373,11 @@ TEST(SceneErrors, OtherRangesAndCrossChecks) {
                        "[output] width_px = 641: must be even for video"));
   EXPECT_NO_THROW(parse_scene("[output]\nwidth_px = 641\n", kOrigin));  // PNG frames only: fine
   EXPECT_TRUE(mentions(error_of("[output]\nfps = 0\n").what(), "[output] fps = 0"));
+  // the force profile must start before the drive ends (it would average nothing)
+  SceneError fp = error_of("[output]\nforce_profile = true\nforce_profile_from_mm = 200\n");
+  EXPECT_EQ(fp.key, "output.force_profile_from_mm");
+  EXPECT_TRUE(mentions(fp.what(), "[output] force_profile_from_mm = 200: must be less than [run] distance_mm = 100"));
+  EXPECT_NO_THROW(parse_scene("[output]\nforce_profile_from_mm = 200\n", kOrigin));  // not asked for: unused
   // A cross-check against a default names it as such.
   EXPECT_TRUE(mentions(error_of("[grains]\ndiameter_mm = 20\n").what(),
                        "[bed] length_mm = 100: must be at least 10 grain diameters"));
