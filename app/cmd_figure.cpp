@@ -1,5 +1,7 @@
 // sandslider figure RESULTS_DIR|points.csv --kind pressure|push|angle [--out FILE.png|.pdf|.svg]
-// The paper's figure types (Fig. 5b, 4, 6) from a sweep's points.csv, with error bars over seeds.
+// sandslider figure RUN_DIR... --kind force_profile
+// The paper's figure types (Fig. 5b, 4, 6) from a sweep's points.csv, with error bars
+// over seeds; its Fig. 7 from runs' slider_force_profile.csv.
 #include <cstdio>
 #include <iostream>
 
@@ -14,9 +16,15 @@ void add_figure_command(CLI::App& app) {
   auto size = std::make_shared<std::string>();
   auto list = std::make_shared<bool>(false);
   CLI::App* c = app.add_subcommand(
-      "figure", "Plot a sweep as the paper's figures: pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6)");
-  c->add_option("results", opt->input, "sweep output folder, or its points.csv");
-  c->add_option("--kind,-k", opt->kind, "pressure | push | angle (default: the sweep file's [sweep] figure)");
+      "figure",
+      "Plot a sweep as the paper's figures: pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6); or runs' force "
+      "profiles: force_profile (Fig. 7)");
+  auto inputs = std::make_shared<std::vector<std::string>>();
+  c->add_option("results", *inputs,
+                "sweep output folder, or its points.csv; force_profile: one or more run folders (or their "
+                "slider_force_profile.csv)");
+  c->add_option("--kind,-k", opt->kind,
+                "pressure | push | angle | force_profile (default: the sweep file's [sweep] figure)");
   c->add_option("--out,-o", opt->out, "FILE.png, FILE.pdf or FILE.svg (default: <folder>/figure_<kind>.png)");
   c->add_option("--device", opt->device,
                 "PLplot device: auto (pngcairo/pdfcairo when installed, else mem for PNG and pdf), mem, pngcairo, "
@@ -24,7 +32,11 @@ void add_figure_command(CLI::App& app) {
   c->add_option("--size", *size, "WIDTHxHEIGHT in pixels (default 1200x900; PDF/SVG: 0.6 pt per pixel)");
   c->add_option("--title", opt->title, "title (default: the paper's figure and the sweep name)");
   c->add_flag("--devices", *list, "list PLplot's output devices available here and exit");
-  c->callback([opt, size, list] {
+  c->callback([opt, size, list, inputs] {
+    if (!inputs->empty()) {
+      opt->input = inputs->front();
+      opt->more_inputs.assign(inputs->begin() + 1, inputs->end());
+    }
     if (*list) {
       for (const auto& d : plplot_devices()) std::cout << d << "\n";
       return;

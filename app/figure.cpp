@@ -85,11 +85,13 @@ struct Series {
 };
 struct Panel {
   std::string ylabel, mean_col, sd_col;
+  std::string xlabel = {};  // this panel's own x axis ("" = the spec's, on the last panel only)
 };
 struct Spec {
   std::string xcol, gcol, xlabel, title;
   std::string group_prefix, group_unit;  // label "prefix = value unit"
   std::vector<Panel> panels;
+  bool stability_legend = true;  // filled: ripples, open: stable (points of a sweep)
 };
 
 Spec spec_for(const std::string& kind) {
@@ -118,10 +120,82 @@ Spec spec_for(const std::string& kind) {
     s.group_prefix = "P = ";
     s.group_unit = " Pa";
     s.panels = {{"#gl / l", "lambda_over_l_mean", "lambda_over_l_std"}, {"a / l", "a_over_l_mean", "a_over_l_std"}};
+  } else if (kind == "force_profile") {
+    s.title = "mean normal force on the slider's disks (paper Fig. 7)";
+    s.panels = {{"spatula: N (#gmN)", "", "", "along the spatula, from the front corner to its end (mm)"},
+                {"plate: N (#gmN)", "", "", "along the plate, from the front corner to the rear (mm)"}};
+    s.stability_legend = false;
   } else {
-    throw FigureError("--kind " + kind + ": one of pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6)");
+    throw FigureError("--kind " + kind +
+                      ": one of pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), force_profile (Fig. 7)");
   }
   return s;
+}
+
+// force_profile: one series per group of runs (the runs' slider.mode, or the folder when there is
+// no summary.json), each point the mean over the group's runs of a disk's mean normal force, its
+// error bar their standard deviation (the spread over beds); the front-corner disk is a series of
+// its own, drawn at s = 0 of the spatula's panel.
+struct ProfileRun {
+  std::string label;
+  Table table;
+};
+std::vector<Series> profile_series(const std::vector<ProfileRun>& runs) {
+  struct Acc {
+    double s = 0, sum = 0, sum2 = 0;
+    int n = 0;
+  };
+  std::vector<std::string> groups;
+  std::map<std::string, std::map<std::pair<int, int>, Acc>> acc;  // group -> (panel, index) -> values
+  std::map<std::string, Acc> corner;
+  for (const auto& r : runs) {
+    const Table& t = r.table;
+    const int pc = t.col("part"), ic = t.col("index"), sc = t.col("s_mm"), nc = t.col("mean_normal_N");
+    for (const auto& [name, c] : {std::pair{std::string("part"), pc}, {"index", ic}, {"s_mm", sc}, {"mean_normal_N", nc}})
+      if (c < 0) throw FigureError(t.path + ": no column " + name + " (is it a run's slider_force_profile.csv?)");
+    if (std::find(groups.begin(), groups.end(), r.label) == groups.end()) groups.push_back(r.label);
+    for (size_t k = 0; k < t.rows.size(); ++k) {
+      if (static_cast<size_t>(pc) >= t.rows[k].size()) continue;
+      const std::string& part = t.rows[k][static_cast<size_t>(pc)];
+      const double v = t.num(k, nc) * 1e6, s = t.num(k, sc);
+      if (!std::isfinite(v) || !std::isfinite(s)) continue;
+      Acc* a = nullptr;
+      if (part == "corner") a = &corner[r.label];
+      else if (part == "spatula" || part == "plate")
+        a = &acc[r.label][{part == "spatula" ? 0 : 1, static_cast<int>(t.num(k, ic))}];
+      if (!a) continue;
+      a->s += s;
+      a->sum += v;
+      a->sum2 += v * v;
+      ++a->n;
+    }
+  }
+  auto point = [](const Acc& a) {
+    const double m = a.sum / a.n;
+    const double sd = a.n > 1 ? std::sqrt(std::max(0.0, (a.sum2 - a.n * m * m) / (a.n - 1))) : 0.0;
+    return Pt{a.s / a.n, m, sd, true};
+  };
+  std::vector<Series> out;
+  for (const auto& g : groups) {
+    Series sr;
+    sr.key = static_cast<double>(out.size());
+    int nruns = 0;
+    for (const auto& r : runs) nruns += r.label == g ? 1 : 0;
+    sr.label = g + " (" + std::to_string(nruns) + ")";
+    for (const auto& [key, a] : acc[g]) sr.pts[key.first].push_back(point(a));
+    out.push_back(sr);
+  }
+  for (const auto& g : groups) {
+    if (!corner.count(g)) continue;
+    Series sr;
+    sr.key = static_cast<double>(out.size());
+    sr.label = "corner, " + g;
+    sr.pts[0].push_back(point(corner[g]));  // only above: beside the plate's forces it would flatten them
+    out.push_back(sr);
+  }
+  for (auto& s : out)
+    for (auto& v : s.pts) std::sort(v.begin(), v.end(), [](const Pt& a, const Pt& b) { return a.x < b.x; });
+  return out;
 }
 
 std::vector<Series> build_series(const Table& t, const Spec& spec) {
@@ -175,26 +249,32 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
   pls.adv(0);
   pls.schr(0, 0.9);
   pls.syax(5, 0);  // a/l as 0.035, not 3.5 with a (x10^-2) that collides with the panel above
-  // x range shared by the panels
-  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
-  for (const auto& s : series)
-    for (const auto& v : s.pts)
-      for (const auto& p : v) {
-        const double x = logx ? std::log10(p.x) : p.x;
-        x0 = std::min(x0, x);
-        x1 = std::max(x1, x);
-      }
-  if (!(x1 > x0)) {
-    const double c = std::isfinite(x0) ? x0 : 0.0;
-    x0 = c - (logx ? 0.3 : std::max(1.0, std::fabs(c) * 0.2));
-    x1 = c + (logx ? 0.3 : std::max(1.0, std::fabs(c) * 0.2));
-  } else {
-    const double pad = 0.06 * (x1 - x0);
-    x0 -= pad;
-    x1 += pad;
-  }
   const size_t np = spec.panels.size();
-  const double left = 0.11, right = 0.70, top = 0.87, bottom = 0.12, gap = 0.08;
+  // x range shared by the panels, or each panel's own when it has its own axis
+  auto x_range = [&](int only, double& x0, double& x1) {
+    x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+    for (const auto& s : series)
+      for (size_t p = 0; p < np; ++p) {
+        if (only >= 0 && static_cast<int>(p) != only) continue;
+        for (const auto& pt : s.pts[p]) {
+          const double x = logx ? std::log10(pt.x) : pt.x;
+          x0 = std::min(x0, x);
+          x1 = std::max(x1, x);
+        }
+      }
+    if (!(x1 > x0)) {
+      const double c = std::isfinite(x0) ? x0 : 0.0;
+      x0 = c - (logx ? 0.3 : std::max(1.0, std::fabs(c) * 0.2));
+      x1 = c + (logx ? 0.3 : std::max(1.0, std::fabs(c) * 0.2));
+    } else {
+      const double pad = 0.06 * (x1 - x0);
+      x0 -= pad;
+      x1 += pad;
+    }
+  };
+  bool own_x = false;
+  for (const auto& p : spec.panels) own_x = own_x || !p.xlabel.empty();
+  const double left = 0.11, right = own_x ? 0.64 : 0.70, top = 0.87, bottom = 0.12, gap = own_x ? 0.13 : 0.08;
   const double h = (top - bottom - gap * double(np - 1)) / double(np);
   for (size_t p = 0; p < np; ++p) {
     double y1 = 0;
@@ -202,6 +282,8 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
       for (const auto& pt : s.pts[p]) y1 = std::max(y1, pt.y + pt.sd);
     y1 = y1 > 0 ? y1 * 1.1 : 1.0;
     const double vt = top - double(p) * (h + gap);
+    double x0, x1;
+    x_range(spec.panels[p].xlabel.empty() ? -1 : static_cast<int>(p), x0, x1);
     pls.vpor(left, right, vt - h, vt);
     pls.wind(x0, x1, 0.0, y1);
     const std::string xo = logx ? "l" : "";
@@ -211,7 +293,8 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
     pls.width(1.5);
     pls.box(("bcnst" + xo).c_str(), 0, 0, "bcnstv", 0, 0);
     pls.mtex("l", 5.6, 0.5, 0.5, spec.panels[p].ylabel.c_str());
-    if (p + 1 == np) pls.mtex("b", 3.3, 0.5, 0.5, spec.xlabel.c_str());
+    if (!spec.panels[p].xlabel.empty()) pls.mtex("b", 3.0, 0.5, 0.5, spec.panels[p].xlabel.c_str());
+    else if (p + 1 == np) pls.mtex("b", 3.3, 0.5, 0.5, spec.xlabel.c_str());
     if (p == 0) {
       pls.schr(0, 0.9);
       pls.mtex("t", 3.4, 0.5, 0.5, title.c_str());
@@ -254,7 +337,8 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
     }
     if (p == 0) {
       // legend: one entry per series, then what filled and open mean
-      const int ns = static_cast<int>(series.size()) + 2;
+      const int extra = spec.stability_legend ? 2 : 0;
+      const int ns = static_cast<int>(series.size()) + extra;
       std::vector<PLINT> opts, tcol, lcol, lsty, scol, snum;
       std::vector<PLFLT> lwid, sscale;
       std::vector<std::string> texts, syms;
@@ -267,15 +351,17 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
         scol.push_back(3 + static_cast<int>(k % kNColors));
         sscale.push_back(g_filled_scale[k % 4]);
       }
-      opts.push_back(PL_LEGEND_SYMBOL);
-      texts.push_back("filled: ripples");
-      syms.push_back(kFilled[0]);
-      sscale.push_back(g_filled_scale[0]);
-      opts.push_back(PL_LEGEND_SYMBOL);
-      texts.push_back("open: stable");
-      syms.push_back(kOpen[0]);
-      sscale.push_back(1.0);
-      for (int i = 0; i < 2; ++i) {
+      if (spec.stability_legend) {
+        opts.push_back(PL_LEGEND_SYMBOL);
+        texts.push_back("filled: ripples");
+        syms.push_back(kFilled[0]);
+        sscale.push_back(g_filled_scale[0]);
+        opts.push_back(PL_LEGEND_SYMBOL);
+        texts.push_back("open: stable");
+        syms.push_back(kOpen[0]);
+        sscale.push_back(1.0);
+      }
+      for (int i = 0; i < extra; ++i) {
         tcol.push_back(1);
         lcol.push_back(1);
         scol.push_back(1);
@@ -388,10 +474,71 @@ Image plplot_mem_image(int width, int height, const std::function<void(plstream&
   return img;
 }
 
+// The runs of a force profile: each input a run folder or its slider_force_profile.csv, labelled
+// by the run's slider.mode (summary.json beside it), or by its folder without one.
+static std::vector<ProfileRun> read_profile_runs(const std::vector<std::string>& inputs) {
+  std::vector<ProfileRun> runs;
+  for (const auto& name : inputs) {
+    fs::path f = name;
+    if (fs::is_directory(f)) f /= "slider_force_profile.csv";
+    if (!fs::exists(f))
+      throw FigureError(f.string() + ": no such file (give run folders made with output.force_profile = true, or their "
+                        "slider_force_profile.csv)");
+    ProfileRun r;
+    r.table = read_table(f.string());
+    const fs::path dir = f.parent_path().empty() ? fs::path(".") : f.parent_path();
+    r.label = fs::weakly_canonical(fs::absolute(dir)).filename().string();
+    std::ifstream sj(dir / "summary.json");
+    if (sj) {
+      try {
+        const auto j = nlohmann::json::parse(sj);
+        r.label = j.value("slider_mode", r.label);
+      } catch (const nlohmann::json::exception&) {
+      }
+    }
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+static void read_sweep_series(fs::path& in, fs::path& folder, std::string& kind,
+                              std::string& sweep_name, Spec& spec, std::vector<Series>& series, bool& logx);
+static std::string write_figure(const FigureOptions& opt, const fs::path& in, const fs::path& folder,
+                                const std::string& kind, const Spec& spec, const std::vector<Series>& series,
+                                bool logx, const std::string& subtitle);
+
 std::string make_figure(const FigureOptions& opt) {
-  // the table
   fs::path in = opt.input;
   fs::path folder;
+  std::string kind = opt.kind, subtitle;
+  Spec spec;
+  std::vector<Series> series;
+  bool logx = false;
+  if (kind == "force_profile") {
+    std::vector<std::string> inputs = {opt.input};
+    inputs.insert(inputs.end(), opt.more_inputs.begin(), opt.more_inputs.end());
+    const std::vector<ProfileRun> runs = read_profile_runs(inputs);
+    spec = spec_for(kind);
+    series = profile_series(runs);
+    if (series.empty()) throw FigureError(runs.front().table.path + ": no spatula or plate disk in the profile");
+    folder = fs::is_directory(in) ? in : (in.parent_path().empty() ? fs::path(".") : in.parent_path());
+    in = runs.front().table.path;
+    subtitle = std::to_string(runs.size()) + (runs.size() == 1 ? " run" : " runs") +
+               " (a series' in brackets); error bars: their standard deviation";
+  } else {
+    if (!opt.more_inputs.empty())
+      throw FigureError(opt.more_inputs.front() + ": --kind " + (kind.empty() ? std::string("of a sweep") : kind) +
+                        " reads one sweep folder (several inputs are for --kind force_profile)");
+    std::string sweep_name;
+    read_sweep_series(in, folder, kind, sweep_name, spec, series, logx);
+    subtitle = "sweep " + pl_escape(sweep_name) + "; error bars: standard deviation over seeds";
+  }
+  return write_figure(opt, in, folder, kind, spec, series, logx, subtitle);
+}
+
+// A sweep's points.csv as the series of its figure.
+static void read_sweep_series(fs::path& in, fs::path& folder, std::string& kind,
+                       std::string& sweep_name, Spec& spec, std::vector<Series>& series, bool& logx) {
   if (fs::is_directory(in)) {
     folder = in;
     in = in / "points.csv";
@@ -401,7 +548,7 @@ std::string make_figure(const FigureOptions& opt) {
   }
   if (!fs::exists(in))
     throw FigureError(in.string() + ": no such file (give a sweep folder or its points.csv)");
-  std::string sweep_name = fs::weakly_canonical(fs::absolute(folder)).filename().string(), kind = opt.kind;
+  sweep_name = fs::weakly_canonical(fs::absolute(folder)).filename().string();
   {
     std::ifstream mf(folder / "manifest.json");
     if (mf) {
@@ -415,12 +562,14 @@ std::string make_figure(const FigureOptions& opt) {
   }
   if (kind.empty())
     throw FigureError("--kind is needed (pressure, push or angle): the sweep names no [sweep] figure");
-  const Spec spec = spec_for(kind);
+  if (kind == "force_profile")
+    throw FigureError(in.string() + ": --kind force_profile reads run folders, not a sweep's points.csv");
+  spec = spec_for(kind);
   const Table table = read_table(in.string());
-  const std::vector<Series> series = build_series(table, spec);
+  series = build_series(table, spec);
   if (series.empty())
     throw FigureError(in.string() + ": no point has a finished run yet (n_ok = 0 everywhere)");
-  bool logx = false;
+  logx = false;
   if (kind == "pressure") {
     double lo = std::numeric_limits<double>::infinity(), hi = 0;
     for (const auto& s : series)
@@ -428,6 +577,11 @@ std::string make_figure(const FigureOptions& opt) {
         for (const auto& p : v) lo = std::min(lo, p.x), hi = std::max(hi, p.x);
     logx = lo > 0 && hi / lo >= 8;
   }
+}
+
+// The figure's file, on the device its extension and --device choose.
+static std::string write_figure(const FigureOptions& opt, const fs::path& in, const fs::path& folder, const std::string& kind,
+                         const Spec& spec, const std::vector<Series>& series, bool logx, const std::string& subtitle) {
 
   // the file and the device
   const std::string out = opt.out.empty() ? (folder / ("figure_" + kind + ".png")).string() : opt.out;
@@ -467,7 +621,6 @@ std::string make_figure(const FigureOptions& opt) {
     std::fclose(f);
   }
   const std::string title = opt.title.empty() ? spec.title : pl_escape(opt.title);
-  const std::string subtitle = "sweep " + pl_escape(sweep_name) + "; error bars: standard deviation over seeds";
 
   if (dev == "mem") {
     Image img = plplot_mem_image(

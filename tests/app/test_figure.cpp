@@ -144,6 +144,51 @@ TEST(Figure, EveryKindInEveryFormatIsAValidFile) {
   EXPECT_TRUE(fs::exists(d / "figure_push.png"));
 }
 
+// Two runs' slider_force_profile.csv (output.force_profile) as `run` writes them, one rotation-locked
+// and one free: the force profile figure (paper Fig. 7) from the run folders.
+void write_profile_run(const fs::path& dir, const std::string& mode, double scale) {
+  fs::create_directories(dir);
+  std::ofstream(dir / "summary.json") << "{\"slider_mode\": \"" << mode << "\"}\n";
+  std::ofstream o(dir / "slider_force_profile.csv");
+  o << "part,index,disk,s_mm,bx_mm,by_mm,mean_normal_N,std_normal_N,mean_fx_body_N,mean_fy_body_N,samples\n";
+  for (int k = 5; k >= 1; --k) o << "spatula," << k << "," << 20 + k << "," << 0.6 * k << ",0,0," << scale * (6 - k) * 1e-6 << ",1e-6,0,0,100\n";
+  o << "corner,0,20,0,4,0," << scale * 9e-6 << ",1e-6,0,0,100\n";
+  for (int k = 1; k <= 13; ++k) o << "plate," << k << "," << 20 - k << "," << 0.6 * k << ",0,0," << scale * std::min(k, 4) * 1e-6 << ",1e-6,0,0,100\n";
+}
+
+TEST(Figure, ForceProfileFromRunFolders) {
+  const fs::path d = tmpdir("profile");
+  write_profile_run(d / "locked", "rotation_locked", 2.0);
+  write_profile_run(d / "free", "free", 1.0);
+  const fs::path f = d / "fig7.png";
+  const Result r = sh("figure " + (d / "locked").string() + " " + (d / "free" / "slider_force_profile.csv").string() +
+                      " --kind force_profile --out " + f.string() + " --size 800x600");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const ss::Image img = ss::read_png(f.string());
+  size_t blue = 0, red = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const ss::Rgba c = img.at(x, y);
+      if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;  // the first series
+      if (c.r > 170 && c.g < 90 && c.b < 90) ++red;                       // the second
+    }
+  EXPECT_GT(blue, 50u);
+  EXPECT_GT(red, 50u);
+  // a sweep's folder is not a run's; a profile without its columns is refused
+  write_points(d / "points.csv");
+  const Result sw = sh("figure " + d.string() + " --kind force_profile");
+  EXPECT_EQ(sw.code, 2) << sw.out;
+  EXPECT_NE(sw.out.find("slider_force_profile.csv"), std::string::npos) << sw.out;
+  fs::create_directories(d / "bad");
+  std::ofstream(d / "bad" / "slider_force_profile.csv") << "part,s_mm\nplate,1\n";
+  const Result bad = sh("figure " + (d / "bad").string() + " --kind force_profile");
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("no column"), std::string::npos) << bad.out;
+  // several inputs are for the force profile only
+  const Result two = sh("figure " + d.string() + " " + d.string() + " --kind push");
+  EXPECT_EQ(two.code, 2) << two.out;
+}
+
 TEST(Figure, BadInputIsRefusedWithOneLine) {
   const fs::path d = tmpdir("bad");
   write_points(d / "points.csv");
@@ -169,7 +214,8 @@ TEST(Figure, BadInputIsRefusedWithOneLine) {
   }
   const Result k = sh("figure " + d.string() + " --kind fig7");
   EXPECT_EQ(k.code, 2) << k.out;
-  EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6)"), std::string::npos) << k.out;
+  EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), force_profile (Fig. 7)"), std::string::npos)
+      << k.out;
   const Result devs = sh("figure --devices");
   EXPECT_EQ(devs.code, 0);
   EXPECT_NE(devs.out.find("svg"), std::string::npos) << devs.out;
