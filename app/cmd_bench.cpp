@@ -21,6 +21,7 @@
 #include <iostream>
 #include <unistd.h>
 
+#include "app/bench_guard.h"
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/run_output.h"
@@ -71,21 +72,9 @@ void run_bench_engine(BenchEngineArgs& a) {
               << "; steps " << opt.steps << " x " << opt.reps
               << " reps after " << opt.warmup << " warm-up steps" << std::endl;
   Progress progress("bed", a.quiet);
-  const bench::LogFn log = [&](const std::string& s) {
-    if (!a.quiet) std::cerr << "bench engine: " << s << std::endl;
-  };
-  std::vector<bench::EngineBenchCase> cases;
-  try {
-    cases = bench::run_engine_bench(opt, log, progress.fn());
-  } catch (const SimulationError& e) {
-    fail(kSimulation, e.what());
-  } catch (const SceneError& e) {
-    fail(kBadInput, e.what());
-  } catch (const StateFileError& e) {
-    fail(kBadInput, e.what());
-  } catch (const std::exception& e) {
-    fail(kOutput, e.what());
-  }
+  const bench::LogFn log = bench_log("engine", a.quiet);
+  const std::vector<bench::EngineBenchCase> cases =
+      bench_guarded([&] { return bench::run_engine_bench(opt, log, progress.fn()); });
 
   nlohmann::json j;
   j["machine"] = machine;
@@ -270,21 +259,9 @@ void run_bench_slider(BenchSliderArgs& a) {
     fail(kOutput, e.what());
   }
   Progress progress("slider-lammps", a.quiet);
-  const bench::LogFn log = [&](const std::string& s) {
-    if (!a.quiet) std::cerr << "bench slider-lammps: " << s << std::endl;
-  };
-  bench::SliderLammpsResult r;
-  try {
-    r = bench::run_slider_lammps(scene, a.opt, log, progress.fn());
-  } catch (const SimulationError& e) {
-    fail(kSimulation, e.what());
-  } catch (const SceneError& e) {
-    fail(kBadInput, e.what());
-  } catch (const StateFileError& e) {
-    fail(kBadInput, e.what());
-  } catch (const std::exception& e) {
-    fail(kOutput, e.what());
-  }
+  const bench::LogFn log = bench_log("slider-lammps", a.quiet);
+  const bench::SliderLammpsResult r =
+      bench_guarded([&] { return bench::run_slider_lammps(scene, a.opt, log, progress.fn()); });
   nlohmann::json j = r.to_json();
   j["overrides"] = a.set;
   j["scene_file"] = a.scene;

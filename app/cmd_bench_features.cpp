@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 
+#include "app/bench_guard.h"
 #include "app/commands.h"
 #include "app/common.h"
 #include "app/run_output.h"
@@ -64,21 +65,9 @@ void run_bench_features(BenchFeaturesArgs& a) {
     return h;
   };
   Progress progress("bed", a.quiet);
-  const bench::LogFn log = [&](const std::string& s) {
-    if (!a.quiet) std::cerr << "bench features: " << s << std::endl;
-  };
-  bench::FeatureBenchResult r;
-  try {
-    r = bench::run_feature_bench(opt, factory, log, progress.fn());
-  } catch (const SceneError& e) {
-    fail(kBadInput, e.what());
-  } catch (const StateFileError& e) {
-    fail(kBadInput, e.what());
-  } catch (const SimulationError& e) {
-    fail(kSimulation, e.what());
-  } catch (const std::exception& e) {
-    fail(kOutput, e.what());
-  }
+  const bench::LogFn log = bench_log("features", a.quiet);
+  const bench::FeatureBenchResult r =
+      bench_guarded([&] { return bench::run_feature_bench(opt, factory, log, progress.fn()); });
   nlohmann::json j = r.to_json();
   j["machine"] = machine;
   j["options"] = {{"scene", opt.scene_path},       {"set", opt.set},

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "render/colormap.h"
+#include "physics/io/number_text.h"
 #include "render/layer.h"
 #include "render/text.h"
 
@@ -209,11 +210,6 @@ void main() {
 )";
 
 // ------------------------------------------------------------------ small helpers
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 }  // namespace
 

@@ -1,6 +1,8 @@
 // Wake analysis: see analysis.h and docs/analysis.md.
 #include "physics/analysis/analysis.h"
 
+#include "physics/io/number_text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -16,12 +18,6 @@ namespace {
 
 using cplx = std::complex<double>;
 constexpr std::size_t kMinSteadySamples = 8;
-
-std::string fmt(const char* f, double a) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, a);
-  return buf;
-}
 
 std::size_t next_pow2(std::size_t n) {
   std::size_t m = 1;

@@ -1,5 +1,7 @@
 #include "physics/analysis/response.h"
 
+#include "physics/io/number_text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -7,13 +9,7 @@
 
 namespace ss {
 
-namespace {
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-}  // namespace
+
 
 Response fit_response(const Signal& s0, double from_m, double to_m, const ResponseOptions& o) {
   if (!(s0.dx_m > 0)) throw std::invalid_argument("fit_response: the signal's dx must be > 0");
@@ -154,19 +150,18 @@ GrowthMean mean_growth(const std::vector<Response>& rs) {
 }
 
 namespace {
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json response_json(const Response& r, double l, double unit, const char* swing_key) {
-  return {{"growth_per_cycle", num(r.growth_per_cycle)},
-          {"growth_err", num(r.growth_err)},
+  return {{"growth_per_cycle", json_number(r.growth_per_cycle)},
+          {"growth_err", json_number(r.growth_err)},
           {"upper_bound", r.upper_bound},
-          {"wavelength_mm", num(r.wavelength_m * 1e3)},
-          {"wavelength_err_mm", num(r.wavelength_err_m * 1e3)},
-          {"lambda_over_l", num(r.wavelength_m / l)},
+          {"wavelength_mm", json_number(r.wavelength_m * 1e3)},
+          {"wavelength_err_mm", json_number(r.wavelength_err_m * 1e3)},
+          {"lambda_over_l", json_number(r.wavelength_m / l)},
           {"swings", r.swings},
           {"cycles", r.cycles},
-          {swing_key, num(r.first_swing * unit)},
-          {std::string(swing_key) == "first_swing_deg" ? "late_swing_deg" : "late_swing_mm", num(r.late_swing * unit)},
+          {swing_key, json_number(r.first_swing * unit)},
+          {std::string(swing_key) == "first_swing_deg" ? "late_swing_deg" : "late_swing_mm", json_number(r.late_swing * unit)},
           {"reason", r.reason}};
 }
 }  // namespace
@@ -220,13 +215,13 @@ nlohmann::json kick_responses_json(const Signal& theta, const Signal& wake, cons
     }
   return {{"signal", "theta"},
           {"from", use_kicks ? "kicks" : "start"},
-          {"growth_per_cycle", num(g.mean)},
-          {"growth_err", num(g.err)},
+          {"growth_per_cycle", json_number(g.mean)},
+          {"growth_err", json_number(g.err)},
           {"n_fitted", g.n},
-          {"wavelength_mm", num(lam * 1e3)},
-          {"lambda_over_l", num(lam / l)},
+          {"wavelength_mm", json_number(lam * 1e3)},
+          {"lambda_over_l", json_number(lam / l)},
           {"cycles", 0.5 * cycles},
-          {"late_over_first", num(lf_n ? lf_sum / lf_n : kNaN)},
+          {"late_over_first", json_number(lf_n ? lf_sum / lf_n : kNaN)},
           {"kicks", k.at_m.size()},
           {"smoothing_mm", ot.smoothing_m * 1e3},
           {"theta_floor_deg", ot.noise_floor * 180.0 / 3.14159265358979323846},

@@ -535,8 +535,6 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
   return ex;
 }
 
-nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
 nlohmann::json wake_summary_json(const WakeAnalysis& a, double l) {
   nlohmann::json j;
   j["wavelength_mm"] = json_number(a.wavelength_m * 1e3);

@@ -22,6 +22,7 @@
 #include "physics/tools/slider.h"
 #include "physics/snapshot/snapshot.h"
 #include "physics/engine/world.h"
+#include "physics/io/number_text.h"
 
 namespace ss {
 
@@ -123,8 +124,6 @@ class Experiment {
   double max_overlap_m_ = 0;  // largest overlap of any step since the slider was placed
 };
 
-// A number for JSON output: null where it is NaN or infinite (JSON has neither).
-nlohmann::json json_number(double v);
 // The keys of summary.json that describe the wake (wavelength_mm and its error, amplitude_mm, its
 // error and rms, lambda_over_l, a_over_l, periodicity, cycles, rms_over_floor, stable, reason),
 // for a slider of length slider_length_m (NaN: the two ratios are null). `sandslider analyze`

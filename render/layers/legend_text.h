@@ -7,13 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "physics/io/number_text.h"
+
 namespace ss::legend_text {
 
-inline std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
+using ss::fmt;
 // Short number for a legend: 3 significant digits, no trailing zeros.
 inline std::string num(double v) { return fmt("%.3g", v); }
 
