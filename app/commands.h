@@ -16,6 +16,7 @@ void add_figure_command(CLI::App& app);
 void add_shell_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_export_command(CLI::App& app);
+void add_flow_command(CLI::App& app);
 void add_serve_command(CLI::App& app);
 
 }  // namespace ss::app

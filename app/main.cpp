@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   ss::app::add_shell_command(app);
   ss::app::add_render_command(app);
   ss::app::add_export_command(app);
+  ss::app::add_flow_command(app);
   ss::app::add_serve_command(app);
   if (argc == 1) {
     std::cerr << "sandslider: error: " << ss::app::no_command_message(app) << std::endl;

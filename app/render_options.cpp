@@ -73,20 +73,61 @@ void parse_size(const std::string& s, int& width, int& height) {
   height = h;
 }
 
+namespace {
+
+// Numbers separated by commas, in mm, with an optional trailing "_mm" or "mm"; in metres.
+bool parse_mm_list(std::string rest, std::vector<double>& v, std::string* bad = nullptr) {
+  rest = trim(rest);
+  if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
+  else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
+  v.clear();
+  for (const auto& t : split(rest, ',')) {
+    double d = 0;
+    if (!to_double(t, d)) {
+      if (bad) *bad = t;
+      return false;
+    }
+    v.push_back(d * 1e-3);
+  }
+  return true;
+}
+
+}  // namespace
+
+void parse_flow_box(const std::string& s, const std::string& option, FlowFieldParams& fp) {
+  const std::string usage = " (expected X0,X1,Y0,Y1 in mm: x from the slider's plate middle, y above the bed's base, e.g. -20,10,0,15)";
+  std::vector<double> v;
+  std::string bad;
+  if (!parse_mm_list(s, v, &bad)) throw std::invalid_argument(option + " " + s + ": '" + bad + "' is not a number" + usage);
+  if (v.size() != 4) throw std::invalid_argument(option + " " + s + ": four numbers" + usage);
+  if (!(v[1] > v[0]) || !(v[3] > v[2])) throw std::invalid_argument(option + " " + s + ": needs X1 > X0 and Y1 > Y0" + usage);
+  fp.x_min_m = v[0];
+  fp.x_max_m = v[1];
+  fp.y_min_m = v[2];
+  fp.y_max_m = v[3];
+}
+
+void scene_flow_options(const Scene& s, RenderOptions& o) {
+  o.flow_background = s.output.flow_background;
+  o.streamlines.d_sep_m = s.output.streamline_spacing_m;  // 0: the layer's default, 2 diameters
+}
+
+double parse_positive_mm(const std::string& s, const std::string& option, double max_mm) {
+  std::vector<double> v;
+  if (!parse_mm_list(s, v) || v.size() != 1 || !(v[0] > 0) || v[0] > max_mm * 1e-3)
+    throw std::invalid_argument(option + " " + s + ": a length in mm, > 0 and at most " + std::to_string(int(max_mm)));
+  return v[0];
+}
+
 Camera parse_camera(const std::string& s, int width_px, int height_px) {
   const std::string usage = " (expected follow:WIDTH_mm[,DX_mm] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40 or fixed:100,160,0,12)";
   const size_t colon = s.find(':');
   if (colon == std::string::npos) throw std::invalid_argument("--camera " + s + ":" + usage);
   const std::string mode = trim(s.substr(0, colon));
-  std::string rest = trim(s.substr(colon + 1));
-  if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
-  else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
   std::vector<double> v;
-  for (const auto& t : split(rest, ',')) {
-    double d = 0;
-    if (!to_double(t, d)) throw std::invalid_argument("--camera " + s + ": '" + t + "' is not a number" + usage);
-    v.push_back(d * 1e-3);
-  }
+  std::string bad;
+  if (!parse_mm_list(s.substr(colon + 1), v, &bad))
+    throw std::invalid_argument("--camera " + s + ": '" + bad + "' is not a number" + usage);
   if (mode == "follow") {
     if (v.size() < 1 || v.size() > 2) throw std::invalid_argument("--camera " + s + ": follow takes WIDTH or WIDTH,DX" + usage);
     if (!(v[0] > 0)) throw std::invalid_argument("--camera " + s + ": the width must be > 0 mm");

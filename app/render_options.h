@@ -5,6 +5,8 @@
 #include <set>
 #include <string>
 
+#include "physics/analysis/coarse_grain.h"
+#include "physics/scene/scene.h"
 #include "render/context.h"
 #include "render/renderer.h"
 
@@ -25,5 +27,15 @@ void parse_size(const std::string& s, int& width, int& height);
 // lowest grain. fixed: the box [X0, X1] x [Y0, Y1] mm, centred and scaled to fit an image of
 // width_px x height_px (the image's aspect ratio decides which side of the box gets a margin).
 Camera parse_camera(const std::string& s, int width_px, int height_px);
+
+// --flow-box / flow --box X0,X1,Y0,Y1 (mm; the trailing "_mm" is optional): the flow field's grid,
+// x relative to the slider's plate middle, y above the bed's base (y = 0), into fp.
+void parse_flow_box(const std::string& s, const std::string& option, FlowFieldParams& fp);
+
+// The streamlines layer's options of a scene's [output] (flow_background, streamline_spacing_mm).
+void scene_flow_options(const Scene& s, RenderOptions& o);
+
+// A length in mm given to `option`, > 0 and at most max_mm, in metres.
+double parse_positive_mm(const std::string& s, const std::string& option, double max_mm = 1e3);
 
 }  // namespace ss::app

@@ -1,11 +1,13 @@
 #include "app/replay.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <set>
 #include <iostream>
+#include <limits>
 #include <stdexcept>
 
 #include "app/common.h"
@@ -119,10 +121,23 @@ FlowFieldParams frame_flow_params(const Scene& s, double view_width_m) {
   fp.x_min_m = -0.55 * view_width_m;
   fp.x_max_m = 0.55 * view_width_m;
   fp.y_min_m = 0.0;
-  fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m;
+  const double spatula_m = s.slider.enabled ? s.slider.front_length_over_l * s.slider.length_m *
+                                                  std::sin(s.slider.front_angle_deg * M_PI / 180.0)
+                                            : 0.0;
+  fp.y_max_m = s.bed.floor_diameter_ratio * s.grains.diameter_m + 2.0 * s.bed.thickness_m + spatula_m;
   fp.cell_m = 0.5 * s.grains.diameter_m;
   fp.kernel_width_m = 0.5 * s.grains.diameter_m;
   return fp;
+}
+
+double grains_top_in_flow_box(const FrameSnapshot& f, const FlowFieldParams& fp) {
+  const double xs = f.has_tool ? f.tool_x_m : 0.0, ys = f.has_tool && fp.follow_y ? f.tool_y_m : 0.0;
+  double top = -std::numeric_limits<double>::infinity();
+  for (size_t g = 0; g < f.grain_count(); ++g) {
+    const double x = f.x_m[g] - xs;
+    if (x >= fp.x_min_m && x <= fp.x_max_m) top = std::max(top, f.y_m[g] + f.r_m[g] - ys);
+  }
+  return top;
 }
 
 std::vector<std::string> frame_file_names(const RecordingReader& rec, const Scene& s, const std::vector<size_t>& frames,

@@ -45,10 +45,14 @@ Scene recording_scene(const RecordingReader& rec, std::string* warning);
 
 // The coarse-graining grid of the streamlines layer, in the slider frame, as the run's frames use
 // it (FrameWriter in app/run_output.cpp calls it too): 1.1 view widths wide, from the floor to
-// twice the bed.
+// twice the bed plus the spatula's height, so that a heap up to the spatula's top is sampled.
 FlowFieldParams frame_flow_params(const Scene& s);
 // ... for a view view_width_m wide (the shell's camera)
 FlowFieldParams frame_flow_params(const Scene& s, double view_width_m);
+
+// The top of the highest grain of a frame (centre + radius, in m) whose x lies in the grid's x
+// range in the slider frame; -inf when there is none. What `flow` raises its grid's top to.
+double grains_top_in_flow_box(const FrameSnapshot& f, const FlowFieldParams& fp);
 
 // File names for frames of a recording: frame_NNNNN.png with NNNNN = x / spacing, x the drive's
 // distance, like the run's frames (frame k at x = k * output.frames_every_mm), when every one of `frames` lies on the

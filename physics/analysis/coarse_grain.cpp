@@ -36,6 +36,7 @@ void FlowField::clear() {
   rho_.assign(static_cast<size_t>(nx_) * ny_, 0.0);
   jx_.assign(rho_.size(), 0.0);
   jy_.assign(rho_.size(), 0.0);
+  n_.assign(rho_.size(), 0.0);
 }
 
 void FlowField::accumulate(const FrameSnapshot& s) {
@@ -70,6 +71,7 @@ void FlowField::accumulate(const FrameSnapshot& s) {
         rho_[k] += m;
         jx_[k] += m * vx;
         jy_[k] += m * vy;
+        n_[k] += 1.0;
       }
     }
   }

@@ -82,6 +82,9 @@ class FlowField {
 
   // Time-averaged packing fraction at node (i, j): sum_t rho / frames.
   double density(int i, int j) const;
+  // How many grains, over all frames, reached node (i, j) within the kernel's cut-off: how much
+  // the average there rests on.
+  double samples(int i, int j) const { return n_[idx(i, j)]; }
   // The bulk packing fraction used for masking (90th percentile of nonzero node densities).
   double bulk_density() const;
   bool masked(int i, int j) const;
@@ -95,7 +98,7 @@ class FlowField {
   FlowFieldParams p_;
   int nx_ = 0, ny_ = 0;
   int frames_ = 0;
-  std::vector<double> rho_, jx_, jy_;  // sums over frames
+  std::vector<double> rho_, jx_, jy_, n_;  // sums over frames
   mutable double bulk_cache_ = -1.0;   // bulk_density(), recomputed after accumulate()
   size_t idx(int i, int j) const { return static_cast<size_t>(i) + static_cast<size_t>(nx_) * j; }
 };

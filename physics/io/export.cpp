@@ -231,7 +231,187 @@ std::string csv_text(const FrameSnapshot& f) {
   return s;
 }
 
+// ---- VTK XML
+
+// One DataArray of `count` tuples, values given by get(k, c) for component c.
+template <class Get>
+void vtk_array(std::string& s, const char* type, const char* name, int comps, size_t count, Get get) {
+  s += "        <DataArray type=\"";
+  s += type;
+  s += "\" Name=\"";
+  s += name;
+  s += "\" NumberOfComponents=\"";
+  s += std::to_string(comps);
+  s += "\" format=\"ascii\">\n";
+  for (size_t k = 0; k < count; ++k) {
+    for (int c = 0; c < comps; ++c) {
+      s += c ? " " : "          ";
+      num(s, get(k, c));
+    }
+    s += '\n';
+  }
+  s += "        </DataArray>\n";
+}
+
+template <class Get>
+void vtk_int_array(std::string& s, const char* type, const char* name, size_t count, Get get) {
+  s += "        <DataArray type=\"";
+  s += type;
+  s += "\" Name=\"";
+  s += name;
+  s += "\" format=\"ascii\">\n";
+  for (size_t k = 0; k < count; ++k) {
+    s += (k % 16) ? " " : (k ? "\n          " : "          ");
+    inum(s, get(k));
+  }
+  s += "\n        </DataArray>\n";
+}
+
+std::string vtp_text(const FrameSnapshot& f, const DumpOptions& o) {
+  check_grains(f);
+  const size_t n = f.x_m.size(), nd = f.tool_disks.size(), np = n + nd, m = f.contacts.size();
+  const double L = o.millimetres ? 1e3 : 1.0;
+  // per point: x, y, r, vx, vy, omega, fx, fy
+  std::vector<double> px(np), py(np), pr(np), pvx(np), pvy(np), pw(np), pfx(np, 0.0), pfy(np, 0.0);
+  for (size_t k = 0; k < n; ++k) {
+    px[k] = f.x_m[k]; py[k] = f.y_m[k]; pr[k] = f.r_m[k];
+    pvx[k] = f.vx_m_s[k]; pvy[k] = f.vy_m_s[k]; pw[k] = f.omega_rad_s[k];
+  }
+  for (size_t d = 0; d < nd; ++d) {
+    const SnapshotToolDisk& sd = f.tool_disks[d];
+    const double rx = sd.x_m - f.tool_x_m, ry = sd.y_m - f.tool_y_m;
+    const size_t k = n + d;
+    px[k] = sd.x_m; py[k] = sd.y_m; pr[k] = sd.r_m;
+    pvx[k] = f.tool_vx_m_s - f.tool_omega_rad_s * ry;
+    pvy[k] = f.tool_vy_m_s + f.tool_omega_rad_s * rx;
+    pw[k] = f.tool_omega_rad_s;
+    pfx[k] = sd.fx_N; pfy[k] = sd.fy_N;  // the recorded force of the grains on the disk
+  }
+  std::vector<size_t> ends(2 * m);
+  for (size_t c = 0; c < m; ++c) {
+    const SnapshotContact& ct = f.contacts[c];
+    const ContactGeometry g = geometry(f, ct);  // range-checks both ends
+    const size_t i = static_cast<size_t>(ct.i);
+    const size_t j = ct.j >= 0 ? static_cast<size_t>(ct.j) : n + static_cast<size_t>(-1 - static_cast<int64_t>(ct.j));
+    ends[2 * c] = i;
+    ends[2 * c + 1] = j;
+    pfx[i] += g.fx; pfy[i] += g.fy;
+    if (ct.j >= 0) { pfx[j] -= g.fx; pfy[j] -= g.fy; }  // a disk's force is the recorded one
+  }
+  std::string s;
+  s.reserve(1024 + np * 220 + m * 80);
+  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  s += "  <PolyData>\n    <Piece NumberOfPoints=\"" + std::to_string(np) + "\" NumberOfVerts=\"" + std::to_string(np) +
+       "\" NumberOfLines=\"" + std::to_string(m) + "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  s += "      <Points>\n";
+  vtk_array(s, "Float64", "position", 3, np, [&](size_t k, int c) { return c == 0 ? px[k] * L : c == 1 ? py[k] * L : 0.0; });
+  s += "      </Points>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
+  vtk_array(s, "Float64", "radius", 1, np, [&](size_t k, int) { return pr[k] * L; });
+  vtk_array(s, "Float64", "velocity", 3, np, [&](size_t k, int c) { return c == 0 ? pvx[k] * L : c == 1 ? pvy[k] * L : 0.0; });
+  vtk_int_array(s, "Int64", "id", np, [&](size_t k) { return static_cast<int64_t>(k) + 1; });
+  vtk_int_array(s, "UInt8", "type", np, [&](size_t k) {
+    return k >= n ? kLammpsTypeSliderDisk : f.fixed[k] ? kLammpsTypeFloorGrain : kLammpsTypeGrain;
+  });
+  vtk_array(s, "Float64", "omega", 1, np, [&](size_t k, int) { return pw[k]; });
+  vtk_array(s, "Float64", "force", 3, np, [&](size_t k, int c) { return c == 0 ? pfx[k] : c == 1 ? pfy[k] : 0.0; });
+  s += "      </PointData>\n      <CellData Scalars=\"fn_N\">\n";
+  const size_t nc = np + m;
+  auto contact_of = [&](size_t k) -> const SnapshotContact* { return k < np ? nullptr : &f.contacts[k - np]; };
+  vtk_array(s, "Float64", "fn_N", 1, nc, [&](size_t k, int) { const auto* c = contact_of(k); return c ? c->fn_N : 0.0; });
+  vtk_array(s, "Float64", "ft_N", 1, nc, [&](size_t k, int) { const auto* c = contact_of(k); return c ? c->ft_N : 0.0; });
+  vtk_int_array(s, "UInt8", "contact", nc, [&](size_t k) { return k < np ? 0 : 1; });
+  s += "      </CellData>\n      <Verts>\n";
+  vtk_int_array(s, "Int64", "connectivity", np, [](size_t k) { return static_cast<int64_t>(k); });
+  vtk_int_array(s, "Int64", "offsets", np, [](size_t k) { return static_cast<int64_t>(k) + 1; });
+  s += "      </Verts>\n      <Lines>\n";
+  vtk_int_array(s, "Int64", "connectivity", 2 * m, [&](size_t k) { return static_cast<int64_t>(ends[k]); });
+  vtk_int_array(s, "Int64", "offsets", m, [](size_t k) { return 2 * static_cast<int64_t>(k) + 2; });
+  s += "      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  return s;
+}
+
+std::string xml_escape(const std::string& t) {
+  std::string o;
+  for (char c : t) {
+    if (c == '&') o += "&amp;";
+    else if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
 }  // namespace
+
+void write_vtk_polydata(std::ostream& os, const FrameSnapshot& f, const DumpOptions& opt) { emit(os, vtp_text(f, opt)); }
+
+void write_vtk_collection(std::ostream& os, const std::vector<VtkCollectionEntry>& entries) {
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+  for (const auto& e : entries) {
+    s += "    <DataSet timestep=\"";
+    num(s, e.time_s);
+    s += "\" group=\"\" part=\"0\" file=\"" + xml_escape(e.file) + "\"/>\n";
+  }
+  s += "  </Collection>\n</VTKFile>\n";
+  emit(os, s);
+}
+
+void write_flow_csv(std::ostream& os, const FlowField& flow, const std::vector<double>& w) {
+  const GridField g = flow.velocity_grid();
+  std::string s = "x_mm,y_mm,vx_mm_s,vy_mm_s,packing_fraction,samples,vorticity_1_s\n";
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const size_t q = g.index(i, j);
+      num(s, flow.node_x(i) * 1e3);
+      s += ',';
+      num(s, flow.node_y(j) * 1e3);
+      s += ',';
+      if (g.valid[q]) {
+        num(s, g.vx[q] * 1e3);
+        s += ',';
+        num(s, g.vy[q] * 1e3);
+      } else {
+        s += ',';
+      }
+      s += ',';
+      num(s, flow.density(i, j));
+      s += ',';
+      num(s, flow.samples(i, j));
+      s += ',';
+      if (g.valid[q] && q < w.size() && std::isfinite(w[q])) num(s, w[q]);
+      s += '\n';
+    }
+  emit(os, s);
+}
+
+void write_flow_vti(std::ostream& os, const FlowField& flow, const std::vector<double>& w) {
+  const GridField g = flow.velocity_grid();
+  const size_t n = g.vx.size();
+  const std::string ext = "0 " + std::to_string(g.nx - 1) + " 0 " + std::to_string(g.ny - 1) + " 0 0";
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  s += "  <ImageData WholeExtent=\"" + ext + "\" Origin=\"";
+  num(s, g.x0_m * 1e3);
+  s += ' ';
+  num(s, g.y0_m * 1e3);
+  s += " 0\" Spacing=\"";
+  num(s, g.dx_m * 1e3);
+  s += ' ';
+  num(s, g.dx_m * 1e3);
+  s += " 1\">\n    <Piece Extent=\"" + ext + "\">\n      <PointData Scalars=\"vorticity_1_s\" Vectors=\"velocity_mm_s\">\n";
+  auto ok = [&](size_t q) { return g.valid[q] != 0; };
+  vtk_array(s, "Float64", "velocity_mm_s", 3, n, [&](size_t q, int c) {
+    return !ok(q) || c == 2 ? 0.0 : (c == 0 ? g.vx[q] : g.vy[q]) * 1e3;
+  });
+  vtk_array(s, "Float64", "packing_fraction", 1, n, [&](size_t q, int) { return flow.density(int(q % g.nx), int(q / g.nx)); });
+  vtk_array(s, "Float64", "samples", 1, n, [&](size_t q, int) { return flow.samples(int(q % g.nx), int(q / g.nx)); });
+  vtk_array(s, "Float64", "vorticity_1_s", 1, n, [&](size_t q, int) {
+    return ok(q) && q < w.size() && std::isfinite(w[q]) ? w[q] : 0.0;
+  });
+  vtk_int_array(s, "UInt8", "valid", n, [&](size_t q) { return ok(q) ? 1 : 0; });
+  s += "      </PointData>\n      <CellData>\n      </CellData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n";
+  emit(os, s);
+}
 
 int64_t lammps_id(const FrameSnapshot& f, int32_t i) {
   (void)centre_of(f, i);  // range check

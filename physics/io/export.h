@@ -7,6 +7,11 @@
 //     ITEM: TIMESTEP / ITEM: NUMBER OF ENTRIES / ITEM: BOX BOUNDS ff ff pp /
 //     ITEM: ENTRIES ParticleIdentifiers.A ParticleIdentifiers.B fn ft nx ny fx fy branch overlap
 //   CSV of one frame's contacts (mm and N, like the run's other CSV files).
+//   VTK XML PolyData (.vtp) of one frame, and a .pvd collection of such files (ParaView opens both):
+//     points: the grains and slider disks, with their radius, velocity, id, type, angular velocity and
+//     the net contact force on each; cells: a vertex per point, then a line per contact between
+//     the two centres, with the contact's forces as cell data.
+//   The coarse-grained flow field (FlowField) as CSV and as VTK XML ImageData (.vti).
 //
 // Atom ids and types: grain k of the snapshot is id k+1, type 1 (mobile) or 3 (fixed floor
 // grain); slider disk d is id N+d+1 (N grains), type 2. A contact's j < 0 (slider disk -1-j) is
@@ -21,7 +26,9 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "physics/analysis/coarse_grain.h"
 #include "physics/snapshot/snapshot.h"
 
 namespace ss {
@@ -72,5 +79,30 @@ void write_lammps_files(const std::string& dump_path, const std::string& local_p
 // Throws RecordingError for a frame that cannot be read, ExportError for a file.
 size_t export_lammps(const RecordingReader& rec, size_t first, size_t last, size_t stride,
                      const std::string& dump_path, const std::string& local_path, const DumpOptions& opt = {});
+
+// VTK XML PolyData of one frame (ASCII). Point data: radius, velocity (3 components, z = 0), id
+// (the dump's atom id), type (the dump's atom type), omega (rad/s), force (3 components: the sum
+// of the contact forces on the grain, or the grains' force on a slider disk, N). Cells: N + D
+// vertices (one per point, in order), then one line per contact; cell data fn_N, ft_N (0 on the
+// vertices) and contact (0 on a vertex, 1 on a contact line), so that a threshold on contact
+// separates the two. Lengths and velocities in SI, or mm and mm/s with opt.millimetres.
+void write_vtk_polydata(std::ostream& os, const FrameSnapshot& f, const DumpOptions& opt = {});
+// A ParaView collection (.pvd) of files: one DataSet per file with its time in s. Paths as given
+// (relative to the .pvd's folder, which is how ParaView resolves them).
+struct VtkCollectionEntry {
+  double time_s = 0;
+  std::string file;
+};
+void write_vtk_collection(std::ostream& os, const std::vector<VtkCollectionEntry>& entries);
+
+// The flow field with its vorticity (one value per node, NaN where undefined; see
+// physics/analysis/vortex.h) as CSV: x_mm,y_mm,vx_mm_s,vy_mm_s,packing_fraction,samples,
+// vorticity_1_s, one row per node, x fastest; the velocity and vorticity cells are empty at a
+// masked node. x is relative to the slider's plate middle, y as the field has it (FlowFieldParams).
+void write_flow_csv(std::ostream& os, const FlowField& flow, const std::vector<double>& vorticity);
+// ... as VTK XML ImageData (ASCII): Origin and Spacing in mm; point data velocity_mm_s (3
+// components), packing_fraction, samples, vorticity_1_s and valid (1, or 0 at a masked node,
+// where velocity and vorticity are written as 0).
+void write_flow_vti(std::ostream& os, const FlowField& flow, const std::vector<double>& vorticity);
 
 }  // namespace ss

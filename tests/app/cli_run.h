@@ -18,8 +18,9 @@ struct Result {
   std::string out;  // stdout + stderr
 };
 
-inline Result sh(const std::string& args) {
-  const std::string cmd = std::string(SANDSLIDER_BINARY) + " " + args + " 2>&1";
+// Any shell command line, its stderr with its stdout.
+inline Result sh_raw(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   char buf[4096];
@@ -27,6 +28,9 @@ inline Result sh(const std::string& args) {
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
+
+// The sandslider binary with these arguments.
+inline Result sh(const std::string& args) { return sh_raw(std::string(SANDSLIDER_BINARY) + " " + args); }
 
 // An empty folder /tmp/sandslider-<room>-<name> for one test (what an earlier run left is removed).
 inline std::filesystem::path fresh_dir(const std::string& room, const std::string& name) {
