@@ -14,6 +14,7 @@ PKGS=(
   lammps
   gnuplot-nox  # the study figures of scripts/instability and scripts/stability
   clang libclang-rt-dev  # libFuzzer targets (scripts/fuzz.sh); libclang-rt-dev holds the libFuzzer runtime
+  python3-vtk9  # VTK's own readers check the .vtp/.pvd/.vti files of export and flow (tests/app; skipped without it)
   libcpp-httplib-dev  # the HTTP server of `sandslider serve` (app/serve.cpp)
   chromium  # the headless browser of the viewer's end-to-end test (tests/app/test_serve.cpp; skipped without it)
   munge slurmctld slurmd slurm-client  # the single-node Slurm of scripts/slurm_local.sh (ctest Sweep.SlurmCluster; skipped without it)

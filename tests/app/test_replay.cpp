@@ -294,6 +294,51 @@ TEST_F(Replay, ExportedDumpsParseAndTheirForcesAreTheRecordings) {
   EXPECT_EQ(rows, f.contacts.size());
 }
 
+// --format vtk: a .pvd naming one .vtp per frame, which VTK's own XML reader opens (when Python's
+// vtk module is installed) with every grain and slider disk as a point and every contact as a line
+// carrying the recording's normal force.
+TEST_F(Replay, ExportedVtkSeriesOpensInVtkWithTheRecordingsGrainsAndForces) {
+  const fs::path d = tmpdir("vtk");
+  const Result r = sh("export " + rec() + " --frames 2:5 --format vtk --out " + (d / "series.pvd").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string pvd = cli_test::slurp(d / "series.pvd");
+  for (const char* f : {"series_00002.vtp", "series_00003.vtp", "series_00004.vtp"}) {
+    EXPECT_NE(pvd.find(std::string("file=\"") + f + "\""), std::string::npos) << pvd;
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+  }
+  EXPECT_EQ(sh("export " + rec() + " --format vtk --out " + (d / "x.vtp").string()).code, 1);
+  std::string py;
+  for (const char* p : {"python3", "/usr/bin/python3"})
+    if (std::system((std::string(p) + " -c 'import vtk' >/dev/null 2>&1").c_str()) == 0) { py = p; break; }
+  if (py.empty()) GTEST_SKIP() << "Python's vtk module is not installed (python3-vtk9): the files were not read by VTK";
+  std::ofstream(d / "read.py") << "import sys, vtk, xml.etree.ElementTree as ET\n"
+                                  "import os\n"
+                                  "pvd = sys.argv[1]\n"
+                                  "for ds in ET.parse(pvd).getroot().iter('DataSet'):\n"
+                                  "    r = vtk.vtkXMLPolyDataReader(); r.SetFileName(os.path.join(os.path.dirname(pvd), ds.get('file'))); r.Update()\n"
+                                  "    o = r.GetOutput(); fn = o.GetCellData().GetArray('fn_N'); n = o.GetNumberOfVerts()\n"
+                                  "    print(ds.get('file'), o.GetNumberOfPoints(), n, o.GetNumberOfLines(),\n"
+                                  "          repr(sum(fn.GetValue(k) for k in range(n, fn.GetNumberOfTuples()))))\n";
+  const Result p = cli_test::sh_raw(py + " " + (d / "read.py").string() + " " + (d / "series.pvd").string());
+  ASSERT_EQ(p.code, 0) << p.out;
+  EXPECT_EQ(p.out.find("ERROR"), std::string::npos) << p.out;
+  ss::RecordingReader reader(rec());
+  std::istringstream lines(p.out);
+  for (size_t k = 2; k < 5; ++k) {
+    const ss::FrameSnapshot f = reader.read(k);
+    double sum = 0;
+    for (const auto& c : f.contacts) sum += c.fn_N;
+    std::string file;
+    size_t points = 0, verts = 0, cells = 0;
+    double fn_sum = 0;
+    ASSERT_TRUE(lines >> file >> points >> verts >> cells >> fn_sum) << p.out;
+    EXPECT_EQ(points, f.grain_count() + f.tool_disks.size()) << file;
+    EXPECT_EQ(verts, points) << file;
+    EXPECT_EQ(cells, f.contacts.size()) << file;
+    EXPECT_NEAR(fn_sum, sum, 1e-12 * sum) << file;
+  }
+}
+
 // A value mistake on the command line of render or export exits 1, as every command-line mistake
 // does (README); a recording that cannot be read is bad input, exit 2. One error line each, and no
 // output made.

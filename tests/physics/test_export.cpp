@@ -432,3 +432,159 @@ TEST(Export, LammpsReadsTheDump) {
 }
 
 }  // namespace
+
+namespace {
+
+// A strict reading of the XML a VTK file is: every tag closed in order, attributes quoted, and the
+// text of each DataArray as numbers. Enough to check the structure VTK's XML readers expect.
+struct XmlElement {
+  std::string name;
+  std::map<std::string, std::string> attr;
+  std::string text;
+  std::vector<XmlElement> children;
+  const XmlElement* child(const std::string& n, const std::string& array_name = "") const {
+    for (const auto& c : children)
+      if (c.name == n && (array_name.empty() || (c.attr.count("Name") && c.attr.at("Name") == array_name))) return &c;
+    return nullptr;
+  }
+  std::vector<double> numbers() const {
+    std::istringstream in(text);
+    std::vector<double> v;
+    std::string t;
+    while (in >> t) {
+      size_t used = 0;
+      v.push_back(std::stod(t, &used));
+      EXPECT_EQ(used, t.size()) << "'" << t << "' in " << attr.at("Name");
+    }
+    return v;
+  }
+};
+
+XmlElement parse_xml(const std::string& s) {
+  size_t p = s.find("?>");
+  EXPECT_EQ(s.rfind("<?xml version=\"1.0\"?>", 0), 0u);
+  p = p == std::string::npos ? 0 : p + 2;
+  XmlElement root;
+  std::vector<XmlElement*> stack{&root};
+  while (p < s.size()) {
+    const size_t lt = s.find('<', p);
+    if (lt == std::string::npos) break;
+    stack.back()->text += s.substr(p, lt - p);
+    const size_t gt = s.find('>', lt);
+    if (gt == std::string::npos) { ADD_FAILURE() << "unclosed tag at " << lt; break; }
+    std::string tag = s.substr(lt + 1, gt - lt - 1);
+    p = gt + 1;
+    if (tag[0] == '/') {
+      if (stack.size() < 2 || stack.back()->name != tag.substr(1)) { ADD_FAILURE() << "</" << tag << "> closes nothing open"; break; }
+      stack.pop_back();
+      continue;
+    }
+    const bool empty = tag.back() == '/';
+    if (empty) tag.pop_back();
+    XmlElement e;
+    std::istringstream in(tag);
+    in >> e.name;
+    std::string rest;
+    std::getline(in, rest);
+    for (size_t q = 0; q < rest.size();) {
+      while (q < rest.size() && rest[q] == ' ') ++q;
+      if (q >= rest.size()) break;
+      const size_t eq = rest.find('=', q);
+      EXPECT_NE(eq, std::string::npos) << tag;
+      EXPECT_EQ(rest[eq + 1], '"') << tag;
+      const size_t close = rest.find('"', eq + 2);
+      EXPECT_NE(close, std::string::npos) << tag;
+      if (eq == std::string::npos || close == std::string::npos) break;
+      EXPECT_TRUE(e.attr.emplace(rest.substr(q, eq - q), rest.substr(eq + 2, close - eq - 2)).second) << tag;
+      q = close + 1;
+    }
+    stack.back()->children.push_back(e);
+    if (!empty) stack.push_back(&stack.back()->children.back());
+  }
+  EXPECT_EQ(stack.size(), 1u) << "unclosed elements";
+  EXPECT_EQ(root.children.size(), 1u);
+  return root.children.empty() ? XmlElement{} : root.children[0];
+}
+
+}  // namespace
+
+// The frame's VTK PolyData: points = grains + slider disks with their arrays, a vertex per point and
+// a line per contact; every array holds tuples x components numbers; a grain's force is the sum of
+// its contacts' forces, a disk's the recorded one; the lines' fn are the contacts'.
+TEST(Export, VtkPolyDataHasEveryPointContactAndArray) {
+  const FrameSnapshot f = small_frame();
+  std::ostringstream os;
+  write_vtk_polydata(os, f);
+  const XmlElement vtk = parse_xml(os.str());
+  ASSERT_EQ(vtk.name, "VTKFile");
+  EXPECT_EQ(vtk.attr.at("type"), "PolyData");
+  const XmlElement* piece = vtk.child("PolyData") ? vtk.child("PolyData")->child("Piece") : nullptr;
+  ASSERT_TRUE(piece);
+  const size_t np = f.grain_count() + f.tool_disks.size(), m = f.contacts.size();
+  ASSERT_GT(m, 0u);
+  EXPECT_EQ(piece->attr.at("NumberOfPoints"), std::to_string(np));
+  EXPECT_EQ(piece->attr.at("NumberOfVerts"), std::to_string(np));
+  EXPECT_EQ(piece->attr.at("NumberOfLines"), std::to_string(m));
+  auto array = [&](const char* section, const std::string& name, size_t tuples, int comps) {
+    const XmlElement* sec = piece->child(section);
+    const XmlElement* a = sec ? sec->child("DataArray", name) : nullptr;
+    EXPECT_TRUE(a) << section << "/" << name;
+    if (!a) return std::vector<double>{};
+    EXPECT_EQ(a->attr.at("format"), "ascii");
+    EXPECT_EQ(a->attr.count("NumberOfComponents") ? a->attr.at("NumberOfComponents") : "1", std::to_string(comps)) << name;
+    const auto v = a->numbers();
+    EXPECT_EQ(v.size(), tuples * comps) << name;
+    return v;
+  };
+  const auto pos = array("Points", "position", np, 3);
+  const auto r = array("PointData", "radius", np, 1);
+  array("PointData", "velocity", np, 3);
+  const auto id = array("PointData", "id", np, 1);
+  const auto type = array("PointData", "type", np, 1);
+  array("PointData", "omega", np, 1);
+  const auto force = array("PointData", "force", np, 3);
+  const auto fn = array("CellData", "fn_N", np + m, 1);
+  const auto contact = array("CellData", "contact", np + m, 1);
+  const auto vconn = array("Verts", "connectivity", np, 1), voff = array("Verts", "offsets", np, 1);
+  const auto lconn = array("Lines", "connectivity", 2 * m, 1), loff = array("Lines", "offsets", m, 1);
+  ASSERT_EQ(pos.size(), 3 * np);
+  ASSERT_EQ(fn.size(), np + m);
+  ASSERT_EQ(lconn.size(), 2 * m);
+  for (size_t k = 0; k < f.grain_count(); ++k) {
+    EXPECT_EQ(pos[3 * k], f.x_m[k]);
+    EXPECT_EQ(r[k], f.r_m[k]);
+    EXPECT_EQ(id[k], double(k + 1));
+    EXPECT_EQ(type[k], f.fixed[k] ? 3.0 : 1.0);
+  }
+  EXPECT_EQ(type[np - 1], 2.0);
+  for (size_t k = 0; k < np; ++k) {
+    EXPECT_EQ(vconn[k], double(k));
+    EXPECT_EQ(voff[k], double(k + 1));
+    EXPECT_EQ(contact[k], 0.0);
+  }
+  std::vector<double> fx(np, 0.0);
+  for (size_t c = 0; c < m; ++c) {
+    const SnapshotContact& sc = f.contacts[c];
+    const double ex = sc.fn_N * sc.nx - sc.ft_N * sc.ny;
+    const size_t j = sc.j >= 0 ? size_t(sc.j) : f.grain_count() + size_t(-1 - sc.j);
+    EXPECT_EQ(lconn[2 * c], double(sc.i));
+    EXPECT_EQ(lconn[2 * c + 1], double(j));
+    EXPECT_EQ(loff[c], double(2 * c + 2));
+    EXPECT_EQ(fn[np + c], sc.fn_N);
+    EXPECT_EQ(contact[np + c], 1.0);
+    fx[sc.i] += ex;
+    if (sc.j >= 0) fx[j] -= ex;
+  }
+  for (size_t k = 0; k < f.grain_count(); ++k) EXPECT_NEAR(force[3 * k], fx[k], 1e-15) << k;
+  for (size_t d = 0; d < f.tool_disks.size(); ++d) EXPECT_EQ(force[3 * (f.grain_count() + d)], f.tool_disks[d].fx_N);
+
+  // the collection
+  std::ostringstream pvd;
+  write_vtk_collection(pvd, {{0.5, "a_00001.vtp"}, {1.25, "a & b.vtp"}});
+  const XmlElement col = parse_xml(pvd.str());
+  EXPECT_EQ(col.attr.at("type"), "Collection");
+  ASSERT_TRUE(col.child("Collection"));
+  ASSERT_EQ(col.child("Collection")->children.size(), 2u);
+  EXPECT_EQ(col.child("Collection")->children[1].attr.at("file"), "a &amp; b.vtp");
+  EXPECT_EQ(col.child("Collection")->children[1].attr.at("timestep"), "1.25");
+}
