@@ -33,6 +33,8 @@ namespace {
 
 struct RenderArgs {
   std::string recording, frames, layers, camera, size, gl = "osmesa", out, layout = "scene", traces = "auto";
+  std::string flow_box, flow_cell_mm, streamline_spacing_mm;
+  bool flow_background = false;
   double fps = 0;
   int crf = 20;
   std::string preset = "medium";
@@ -128,6 +130,7 @@ void run_render(const RenderArgs& a) {
   FrameRange range;
   FrameSelection sel;
   RenderOptions opt;
+  FlowFieldParams flow_params;
   int W = scene.output.width_px, H = scene.output.height_px;
   const bool teaching = a.layout == "teaching";
   if (a.layout != "scene" && a.layout != "teaching") fail(kUsage, "--layout " + a.layout + ": one of scene, teaching");
@@ -144,6 +147,23 @@ void run_render(const RenderArgs& a) {
     if (!a.size.empty()) parse_size(a.size, W, H);
     else if (teaching) H = 2 * ((H * 4 / 3 + 1) / 2);  // room for the traces under the scene's own frame
     opt.backend = parse_gl(a.gl);
+    scene_flow_options(scene, opt);
+    if (a.flow_background) opt.flow_background = true;
+    if (!a.streamline_spacing_mm.empty())
+      opt.streamlines.d_sep_m = parse_positive_mm(a.streamline_spacing_mm, "--streamline-spacing-mm", 100);
+    flow_params = frame_flow_params(scene);
+    if (!a.flow_box.empty()) parse_flow_box(a.flow_box, "--flow-box", flow_params);
+    if (!a.flow_cell_mm.empty())
+      flow_params.cell_m = flow_params.kernel_width_m = parse_positive_mm(a.flow_cell_mm, "--flow-cell-mm", 100);
+    if (opt.layers.count("streamlines")) {
+      try {
+        FlowField check(flow_params);  // a grid too large is refused here, naming the options
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("--flow-box " + (a.flow_box.empty() ? std::string("(default)") : a.flow_box) +
+                                    ", --flow-cell-mm " + (a.flow_cell_mm.empty() ? std::string("(default)") : a.flow_cell_mm) +
+                                    ": " + e.what());
+      }
+    }
   } catch (const std::invalid_argument& e) {
     fail(kUsage, e.what());
   }
@@ -214,7 +234,7 @@ void run_render(const RenderArgs& a) {
   }
 
   // time averages (streamlines, slider_forces) over every frame from the first one rendered
-  FrameAverages avg(opt.layers, frame_flow_params(scene));
+  FrameAverages avg(opt.layers, flow_params);
   const bool averages = avg.needed();
   size_t next_avg = sel.frames.empty() ? 0 : sel.frames.front();
 
@@ -361,6 +381,16 @@ void add_render_command(CLI::App& app) {
   c->add_option("--layout", args->layout, "scene (default) or teaching: the scene above the y-y0, theta, h-h0, S_h traces");
   c->add_option("--traces", args->traces,
                 "teaching traces from: auto (signals.csv beside the recording if there, else the frames), signals, frames");
+  c->add_flag("--flow-direction-background", args->flow_background,
+              "streamlines: paint the local flow direction under black lines (the paper's Fig. 8; default: the scene's "
+              "output.flow_background)");
+  c->add_option("--streamline-spacing-mm", args->streamline_spacing_mm,
+                "streamlines: distance between neighbouring lines in mm (default: the scene's output.streamline_spacing_mm, "
+                "0 = 2 grain diameters)");
+  c->add_option("--flow-box", args->flow_box,
+                "streamlines: the flow grid X0,X1,Y0,Y1 in mm, x from the slider's plate middle, y above the bed's base "
+                "(default: 1.1 view widths, up to twice the bed plus the spatula's height)");
+  c->add_option("--flow-cell-mm", args->flow_cell_mm, "streamlines: the flow grid's cell and kernel width in mm (default: half a grain)");
   c->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   c->callback([args] { run_render(*args); });
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/common.h"
+#include "app/render_options.h"
 #include "app/replay.h"
 #include "physics/analysis/coarse_grain.h"
 #include "physics/io/recording.h"
@@ -127,6 +128,7 @@ FrameWriter::FrameWriter(const Scene& s, std::string out_dir, const std::string&
   o.height = s.output.height_px;
   o.camera = Camera::follow(s.output.view_width_m);
   o.backend = parse_backend(s.output.gl);
+  scene_flow_options(s, o);
   o.validate();
   impl_->averages.reset(o.layers, frame_flow_params(s));
   for (const auto& w : layer_warnings(o.layers)) std::fprintf(stderr, "sandslider: warning: %s\n", w.c_str());

@@ -461,6 +461,12 @@ const std::vector<KeyDef>& core_keys() {
         "the same pixels on llvmpipe (`run --gl` overrides it)",
         kGl, [](const Scene& s) { return s.output.gl == "egl" ? 1 : 0; },
         [](Scene& s, int v) { s.output.gl = std::string(kGl[v]); }),
+      B("output", "flow_background",
+        "streamlines layer: paint the local flow direction (cyclic colour map) under black lines, the paper's Fig. 8",
+        [](Scene& s) -> bool& { return s.output.flow_background; }),
+      F("output", "streamline_spacing_mm", "mm", mm, ge(0, 1000),
+        "streamlines layer: distance between neighbouring lines (0 = 2 grain diameters)",
+        [](Scene& s) -> double& { return s.output.streamline_spacing_m; }),
   };
   return keys;
 }

@@ -125,6 +125,8 @@ struct OutputParams {
   double fps = 30.0;
   double recording_every_m = 0.0;        // 0 = no recording
   std::string gl = "osmesa";             // OpenGL backend of the frames: "osmesa" | "egl"
+  bool flow_background = false;          // streamlines: paint the flow direction under black lines
+  double streamline_spacing_m = 0.0;     // streamlines: distance between lines (0 = 2 grain diameters)
 };
 
 struct Scene {

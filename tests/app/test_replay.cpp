@@ -294,6 +294,43 @@ TEST_F(Replay, ExportedDumpsParseAndTheirForcesAreTheRecordings) {
   EXPECT_EQ(rows, f.contacts.size());
 }
 
+// The streamlines layer's options on the command line: the direction background paints the bed
+// under the lines, a finer line spacing draws more ink, and a flow box keeps the lines inside it;
+// bad values exit 1 naming the option.
+TEST_F(Replay, StreamlineOptionsOfRenderChangeThePicture) {
+  const fs::path d = tmpdir("flowopts");
+  auto render = [&](const std::string& name, const std::string& opts) {
+    const Result r = sh("render " + rec() + " --frames 2:10:7 --layers streamlines --size 320x180 " + opts + " --out " +
+                        (d / name).string() + " -q");
+    EXPECT_EQ(r.code, 0) << opts << ": " << r.out;
+    return ss::read_png((d / name / "frame_00009.png").string());
+  };
+  // pixels that are not the white background, and among them the dark ones (black lines)
+  auto ink = [](const ss::Image& im, bool dark_only) {
+    size_t n = 0;
+    for (size_t p = 0; p + 3 < im.rgba.size(); p += 4) {
+      const int lum = im.rgba[p] + im.rgba[p + 1] + im.rgba[p + 2];
+      n += dark_only ? lum < 150 : lum < 740;
+    }
+    return n;
+  };
+  const ss::Image plain = render("plain", ""), bg = render("bg", "--flow-direction-background");
+  const ss::Image fine = render("fine", "--streamline-spacing-mm 0.3"), coarse = render("coarse", "--streamline-spacing-mm 2");
+  ASSERT_FALSE(plain.rgba.empty());
+  EXPECT_GT(ink(bg, false), 3 * ink(plain, false)) << "the background is painted";
+  EXPECT_GT(ink(bg, true), 0u) << "black lines over it";
+  EXPECT_GT(ink(fine, false), 2 * ink(coarse, false)) << "more lines at a finer spacing";
+  // a box 2 mm wide ahead of the slider: much less painted than the default box
+  const ss::Image boxed = render("boxed", "--flow-direction-background --flow-box 2,4,0,3 --flow-cell-mm 0.25");
+  EXPECT_LT(ink(boxed, false), ink(bg, false) / 3);
+  EXPECT_GT(ink(boxed, false), 0u);
+  for (const std::string bad : {"--streamline-spacing-mm 0", "--flow-box 1,2,3", "--flow-cell-mm x"}) {
+    const Result r = sh("render " + rec() + " --frames 3 --layers streamlines " + bad + " --out " + (d / "x.png").string());
+    EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find(bad.substr(0, bad.find(' '))), std::string::npos) << r.out;
+  }
+}
+
 // --format vtk: a .pvd naming one .vtp per frame, which VTK's own XML reader opens (when Python's
 // vtk module is installed) with every grain and slider disk as a point and every contact as a line
 // carrying the recording's normal force.
