@@ -54,9 +54,7 @@ std::string vortices_csv(const VortexSearch& s) {
 void run_flow(const FlowArgs& a) {
   auto rec_ptr = open_recording(a.recording, "flow");
   const RecordingReader& rec = *rec_ptr;
-  std::string warning;
-  const Scene scene = recording_scene(rec, &warning);
-  if (!warning.empty()) std::cerr << "sandslider flow: warning: " << warning << std::endl;
+  const Scene scene = recording_scene(rec, "flow");
   FrameRange range;
   FrameSelection sel;
   FlowFieldParams fp = frame_flow_params(scene);
@@ -148,7 +146,8 @@ void run_flow(const FlowArgs& a) {
                 v.radius_m * 1e3, v.area_m2 * 1e6, v.counter_clockwise() ? "counter-clockwise" : "clockwise");
   };
   for (const auto& v : vs.vortices) line(v, "vortex ");
-  for (size_t k = 0; k < vs.rejected.size() && k < 5; ++k) line(vs.rejected[k], "  spiral point, not closed:");
+  for (size_t k = 0; k < vs.rejected.size() && k < 5; ++k)
+    line(vs.rejected[k], vs.rejected[k].closed_rings >= a.min_rings ? "  same cell as a larger vortex:" : "  spiral point, not closed:");
   if (vs.rejected.size() > 5) std::printf("  ... and %zu more spiral points in %s\n", vs.rejected.size() - 5, vcsv.c_str());
   std::fflush(stdout);
   if (!lost.empty()) {

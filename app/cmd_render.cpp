@@ -122,9 +122,7 @@ void run_render(const RenderArgs& a) {
   if (a.out.empty()) fail(kUsage, "render: --out DIR|FILE.mp4|FILE.png is required");
   auto rec_ptr = open_recording(a.recording, "render");
   const RecordingReader& rec = *rec_ptr;
-  std::string warning;
-  const Scene scene = recording_scene(rec, &warning);
-  if (!warning.empty()) std::cerr << "sandslider render: warning: " << warning << std::endl;
+  const Scene scene = recording_scene(rec, "render");
 
   // options
   FrameRange range;

@@ -114,6 +114,13 @@ Scene recording_scene(const RecordingReader& rec, std::string* warning) {
   }
 }
 
+Scene recording_scene(const RecordingReader& rec, const char* command) {
+  std::string warning;
+  Scene s = recording_scene(rec, &warning);
+  if (!warning.empty()) std::cerr << "sandslider " << command << ": warning: " << warning << std::endl;
+  return s;
+}
+
 FlowFieldParams frame_flow_params(const Scene& s) { return frame_flow_params(s, s.output.view_width_m); }
 
 FlowFieldParams frame_flow_params(const Scene& s, double view_width_m) {

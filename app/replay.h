@@ -42,6 +42,8 @@ std::unique_ptr<RecordingReader> open_recording(const std::string& path, const c
 // The scene a recording was made from (metadata scene_text + the run's --set overrides).
 // When it cannot be parsed (another version's keys), the defaults and a warning in *warning.
 Scene recording_scene(const RecordingReader& rec, std::string* warning);
+// ... with the warning printed on stderr as "sandslider COMMAND: warning: ...".
+Scene recording_scene(const RecordingReader& rec, const char* command);
 
 // The coarse-graining grid of the streamlines layer, in the slider frame, as the run's frames use
 // it (FrameWriter in app/run_output.cpp calls it too): 1.1 view widths wide, from the floor to

@@ -164,6 +164,17 @@ VortexSearch find_vortices(const GridField& f, const VortexParams& p) {
   auto by_strength = [](const Vortex& a, const Vortex& b) {
     return std::fabs(a.circulation_m2_s) > std::fabs(b.circulation_m2_s);
   };
+  // a noisy field can hold two stagnation points in one recirculation cell: two points either of
+  // which lies inside the other's outermost closed line are one vortex, the one whose line
+  // encloses more (it describes the whole cell)
+  std::sort(out.vortices.begin(), out.vortices.end(), [](const Vortex& a, const Vortex& b) { return a.area_m2 > b.area_m2; });
+  std::vector<Vortex> kept;
+  for (const Vortex& v : out.vortices) {
+    bool same = false;
+    for (const Vortex& k : kept) same |= std::hypot(v.x_m - k.x_m, v.y_m - k.y_m) < std::max(k.radius_m, v.radius_m);
+    (same ? out.rejected : kept).push_back(v);
+  }
+  out.vortices = std::move(kept);
   std::sort(out.vortices.begin(), out.vortices.end(), by_strength);
   std::sort(out.rejected.begin(), out.rejected.end(), by_strength);
   return out;

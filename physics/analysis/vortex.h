@@ -45,7 +45,8 @@ struct Vortex {
 
 struct VortexSearch {
   std::vector<Vortex> vortices;  // closed_rings >= min_closed_rings, strongest |circulation| first
-  std::vector<Vortex> rejected;  // complex-eigenvalue stagnation points that fail the ring test
+  std::vector<Vortex> rejected;  // complex-eigenvalue stagnation points that fail the ring test,
+                                 // or share a recirculation cell with a larger vortex
   int stagnation_points = 0;     // every stagnation point found, of any type
 };
 

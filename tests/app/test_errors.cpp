@@ -408,6 +408,12 @@ std::vector<Case> cases() {
   c.push_back({"export-frame-range", "export --frame given a range", {},
                {"export", "rec.ssrec", "--frame", "1:3", "--out", "x.dump"}, 1, {"--frame 1:3", "one frame index"},
                copy_of(shared().recording, "rec.ssrec"), {}, no_file("x.dump")});
+  c.push_back({"flow-bad-box", "flow --box of three numbers", {},
+               {"flow", "rec.ssrec", "--box", "1,2,3", "--out", "f"}, 1, {"--box 1,2,3", "four numbers"},
+               copy_of(shared().recording, "rec.ssrec"), {}, no_file("f")});
+  c.push_back({"export-vtk-not-pvd", "export --format vtk to a file that is not a .pvd", {},
+               {"export", "rec.ssrec", "--format", "vtk", "--out", "x.vtp"}, 1, {"--out x.vtp", "FILE.pvd"},
+               copy_of(shared().recording, "rec.ssrec"), {}, no_file("x.vtp")});
   // -- output folders
   c.push_back({"out-holds-a-checkpoint", "a new run into a folder holding an interrupted run's checkpoint", {{"tiny.toml", tiny}},
                {"run", "tiny.toml", "--out", "cp", "-q"}, 1, {"cp/checkpoint.state", "--resume cp", "--overwrite"},

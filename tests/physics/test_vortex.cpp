@@ -114,3 +114,23 @@ TEST(Vortex, MaskedNodesBoundTheRings) {
   EXPECT_GE(s.vortices[0].closed_rings, 7);
   EXPECT_LE(s.vortices[0].closed_rings, 9);
 }
+
+// Two stagnation points inside one recirculation cell (a noisy field) are one vortex, with the
+// cell's circulation; the other point is listed among the rejected.
+TEST(Vortex, APointInsideAStrongerVortexIsTheSameVortex) {
+  const int n = 61;
+  const double xc = 30.4 * kDx, yc = 30.2 * kDx, R = 8 * kDx;
+  GridField g = rankine(n, xc, yc, 4.0, R);
+  // a small eddy of the same sense 4 cells off the centre, with a centre of its own
+  const GridField e = rankine(n, xc + 4 * kDx, yc, 20.0, 1.5 * kDx);
+  for (size_t q = 0; q < g.vx.size(); ++q) {
+    const double x = (q % n) * kDx - (xc + 4 * kDx), y = (q / n) * kDx - yc;
+    if (std::hypot(x, y) < 3 * kDx) { g.vx[q] += e.vx[q]; g.vy[q] += e.vy[q]; }
+  }
+  const VortexSearch s = find_vortices(g);
+  ASSERT_EQ(s.vortices.size(), 1u);
+  EXPECT_LT(std::hypot(s.vortices[0].x_m - xc, s.vortices[0].y_m - yc), 4.5 * kDx);  // one of the two centres
+  const double gamma = 2 * M_PI * 4.0 * R * R;
+  EXPECT_NEAR(s.vortices[0].circulation_m2_s, gamma, 0.1 * gamma);
+  EXPECT_GE(s.rejected.size(), 1u) << "the eddy's own centre was found";
+}
