@@ -75,6 +75,52 @@ void parse_size(const std::string& s, int& width, int& height) {
   height = h;
 }
 
+namespace {
+
+// Numbers separated by commas, in mm, with an optional trailing "_mm" or "mm"; in metres.
+bool parse_mm_list(std::string rest, std::vector<double>& v, std::string* bad = nullptr) {
+  rest = trim(rest);
+  if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
+  else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
+  v.clear();
+  for (const auto& t : split(rest, ',')) {
+    double d = 0;
+    if (!to_double(t, d)) {
+      if (bad) *bad = t;
+      return false;
+    }
+    v.push_back(d * 1e-3);
+  }
+  return true;
+}
+
+}  // namespace
+
+void parse_flow_box(const std::string& s, const std::string& option, FlowFieldParams& fp) {
+  const std::string usage = " (expected X0,X1,Y0,Y1 in mm: x from the slider's plate middle, y above the bed's base, e.g. -20,10,0,15)";
+  std::vector<double> v;
+  std::string bad;
+  if (!parse_mm_list(s, v, &bad)) throw std::invalid_argument(option + " " + printable(s) + ": '" + printable(bad) + "' is not a number" + usage);
+  if (v.size() != 4) throw std::invalid_argument(option + " " + printable(s) + ": four numbers" + usage);
+  if (!(v[1] > v[0]) || !(v[3] > v[2])) throw std::invalid_argument(option + " " + printable(s) + ": needs X1 > X0 and Y1 > Y0" + usage);
+  fp.x_min_m = v[0];
+  fp.x_max_m = v[1];
+  fp.y_min_m = v[2];
+  fp.y_max_m = v[3];
+}
+
+void scene_flow_options(const Scene& s, RenderOptions& o) {
+  o.flow_background = s.output.flow_background;
+  o.streamlines.d_sep_m = s.output.streamline_spacing_m;  // 0: the layer's default, 2 diameters
+}
+
+double parse_positive_mm(const std::string& s, const std::string& option, double max_mm) {
+  std::vector<double> v;
+  if (!parse_mm_list(s, v) || v.size() != 1 || !(v[0] > 0) || v[0] > max_mm * 1e-3)
+    throw std::invalid_argument(option + " " + printable(s) + ": a length in mm, > 0 and at most " + std::to_string(int(max_mm)));
+  return v[0];
+}
+
 Camera parse_camera(const std::string& s, int width_px, int height_px) {
   const std::string usage =
       " (expected follow:WIDTH_mm[,DX_mm[,DY_mm]], fit[:DX_mm[,DY_mm]] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40, "
@@ -83,17 +129,12 @@ Camera parse_camera(const std::string& s, int width_px, int height_px) {
   const size_t colon = s.find(':');
   const std::string mode = trim(s.substr(0, colon));
   if (colon == std::string::npos && mode != "fit") throw bad("no mode");
-  std::string rest = colon == std::string::npos ? std::string() : trim(s.substr(colon + 1));
-  if (rest.size() > 3 && rest.compare(rest.size() - 3, 3, "_mm") == 0) rest.resize(rest.size() - 3);
-  else if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "mm") == 0) rest.resize(rest.size() - 2);
   std::vector<double> v;
-  if (colon != std::string::npos)
-    for (const auto& t : split(rest, ',')) {
-      double d = 0;
-      if (!to_double(t, d)) throw bad("'" + printable(t) + "' is not a number");
-      if (std::fabs(d) > 1e6) throw bad("'" + printable(t) + "' is out of range");
-      v.push_back(d * 1e-3);
-    }
+  std::string bad_token;
+  if (colon != std::string::npos && !parse_mm_list(s.substr(colon + 1), v, &bad_token))
+    throw bad("'" + printable(bad_token) + "' is not a number");
+  for (double d : v)
+    if (std::fabs(d) > 1e3) throw bad("a value is out of range");
   if (mode == "follow") {
     if (v.size() < 1 || v.size() > 3) throw bad("follow takes WIDTH, WIDTH,DX or WIDTH,DX,DY");
     if (!(v[0] > 0)) throw bad("the width must be > 0 mm");
@@ -134,6 +175,7 @@ RenderOptions scene_render_options(const Scene& s) {
   o.force_threshold_N = s.output.force_threshold_N;
   o.speed_max_m_s = s.output.speed_max_m_s;
   o.colour_map = s.output.colour_map;
+  scene_flow_options(s, o);
   return o;
 }
 

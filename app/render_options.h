@@ -5,9 +5,10 @@
 #include <set>
 #include <string>
 
+#include "physics/analysis/coarse_grain.h"
+#include "physics/scene/scene.h"
 #include "render/context.h"
 #include "render/renderer.h"
-#include "physics/scene/scene.h"
 
 namespace ss::app {
 
@@ -46,5 +47,14 @@ class FirstFrameChoices {
  private:
   bool camera_done_ = false, scale_done_ = false;
 };
+// --flow-box / flow --box X0,X1,Y0,Y1 (mm; the trailing "_mm" is optional): the flow field's grid,
+// x relative to the slider's plate middle, y above the bed's base (y = 0), into fp.
+void parse_flow_box(const std::string& s, const std::string& option, FlowFieldParams& fp);
+
+// The streamlines layer's options of a scene's [output] (flow_background, streamline_spacing_mm).
+void scene_flow_options(const Scene& s, RenderOptions& o);
+
+// A length in mm given to `option`, > 0 and at most max_mm, in metres.
+double parse_positive_mm(const std::string& s, const std::string& option, double max_mm = 1e3);
 
 }  // namespace ss::app

@@ -494,6 +494,12 @@ const std::vector<KeyDef>& core_keys() {
       F("output", "force_profile_from_mm", "mm", mm, ge(0, 1e6),
         "the force profile's average starts at this drive distance (< run.distance_mm; skips the start)",
         [](Scene& s) -> double& { return s.output.force_profile_from_m; }),
+      B("output", "flow_background",
+        "streamlines layer: paint the local flow direction (cyclic colour map) under black lines, the paper's Fig. 8",
+        [](Scene& s) -> bool& { return s.output.flow_background; }),
+      F("output", "streamline_spacing_mm", "mm", mm, ge(0, 1000),
+        "streamlines layer: distance between neighbouring lines (0 = 2 grain diameters)",
+        [](Scene& s) -> double& { return s.output.streamline_spacing_m; }),
   };
   return keys;
 }

@@ -141,6 +141,8 @@ struct OutputParams {
   std::string colour_map = "viridis";
   bool force_profile = false;            // write slider_force_profile.csv (the mean force on each slider disk)
   double force_profile_from_m = 0.0;     // ... averaged from this drive distance on
+  bool flow_background = false;          // streamlines: paint the flow direction under black lines
+  double streamline_spacing_m = 0.0;     // streamlines: distance between lines (0 = 2 grain diameters)
 };
 
 struct Scene {
