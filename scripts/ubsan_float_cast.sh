@@ -6,10 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # GCC's -fsanitize=undefined has no float-cast-overflow: a double too large for the integer it is
-# cast to (D8 of issue 23: drive.speed_mm_s=1e-300 gave 0 steps and "stable") passes the asan
+# cast to (as drive.speed_mm_s=1e-300 once did: 0 steps and "stable", no error) passes the asan
 # stage unseen. This stage builds test_physics and test_app (and the binary they run) with clang
 # at -O1 and runs the tests that do not step whole runs; tests/physics/test_ubsan_canary.cpp
-# checks that the flag is really on (the pre-fix cast of D8 must stop the process).
+# checks that the flag is really on (the cast as it was before that fix must stop the process).
 if command -v clang++ >/dev/null 2>&1; then
   UB="-O1 -g -fsanitize=undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer -DSANDSLIDER_UBSAN_FLOAT_CAST"
   cmake -S . -B build-ubsan -DCMAKE_BUILD_TYPE=UBSan -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \

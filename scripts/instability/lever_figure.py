@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""Session 11's levers at the low-pressure setting (RS at P = 20 Pa, 90 l): the whole-track
-periodicity of each run, one column per lever, against the same setting with the defaults on the
-six beds of session 5 (the first column); the verdict "ripples" filled, the bed as the label.
-From scripts/instability/results.csv. Needs gnuplot.
+"""The lever figure of docs/instability.md (img/instability_levers_p20.png): each lever at the
+low-pressure setting (RS at P = 20 Pa, 90 l), the whole-track periodicity of each run, one column
+per lever, against the same setting with the defaults on its six 1150 mm beds (the first column);
+the verdict "ripples" filled, the bed as the label. From scripts/instability/results.csv. Needs
+gnuplot.
 
   python3 scripts/instability/lever_figure.py OUT.png
 """

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The long-track table of docs/instability.md (sessions 4 and 5): for each 90 l run, the whole-track
+"""The long-track table of docs/instability.md (the 90 l runs on 1150 mm beds): for each 90 l run, the whole-track
 periodicity, a/l, cycles, mean cycle and ACF wavelength over l, the three non-overlapping 30 l
 stretches, and how many 30 l stretches every 10 l reach periodicity 0.3 and get the verdict
 "ripples" -- all from `sandslider analyze`, the run's own analysis, unchanged.

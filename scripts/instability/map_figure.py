@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The map figure of docs/instability.md (session 3): periodicity, lambda/l and a/l against P,
+"""The map figure of docs/instability.md (img/instability_map.png): periodicity, lambda/l and a/l against P,
 one colour per bottom disk spacing, a symbol per bed, the mean over beds as a line.
 
 Usage: map_figure.py SWEEP_DIR OUT.png [--title T]    (needs gnuplot with pngcairo)

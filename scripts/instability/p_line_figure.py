@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The pressure line of RS over 90 l (sessions 4-6): whole-track periodicity of each bed against P,
+"""The pressure line of RS over 90 l (docs/img/instability_p_line.png): whole-track periodicity of each bed against P,
 the verdict "ripples" filled, the mean of the beds as a line; from scripts/instability/results.csv.
 Needs gnuplot.
 

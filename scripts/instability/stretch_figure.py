@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The long-track figure of docs/instability.md (session 4): the periodicity of 30 l stretches of
+"""The long-track figure of docs/instability.md (img/instability_long_track.png): the periodicity of 30 l stretches of
 each wake along the track (`sandslider analyze --window-mm 30l --step-mm 10l`, the run's own
 analysis), the whole-track value in the key, the threshold 0.3 dashed; below, the wake h - h0 of
 one run (--wake; averaged over 5 d for the eye) with the stretches whose verdict says "ripples" shaded.
