@@ -1,5 +1,5 @@
 // `sandslider bench slider-lammps SCENE`: the same slider on the same bed in our engine and in
-// LAMMPS (issue 20, part 3; docs/slider_vs_lammps.md).
+// LAMMPS (docs/slider_vs_lammps.md).
 //
 //   1. Ours, as `sandslider run` does it: the scene's bed (the cache), the slider placed on it and
 //      rested (run.rest_time_s, then until at rest). That state is the hand-off.
