@@ -50,7 +50,7 @@ LADDER = [
     ("kn50",      "k_N", ["contact.kn_N_per_m=50"]),
     ("kn200",     "k_N", ["contact.kn_N_per_m=200"]),
     ("kn1000",    "k_N", ["contact.kn_N_per_m=1000"]),
-    # the fine reference: dt = t_c/100 at the paper's k_N (15.8x the reference's steps)
+    # the fine reference: dt = t_c/100 at the paper's k_N (15.8x the reference's steps)
     ("fine",      "fine", ["contact.kn_N_per_m=1000", "run.dt_over_tc=0.01"]),
     ("fine_s3",   "fine", ["contact.kn_N_per_m=1000", "run.dt_over_tc=0.01", "bed.seed=3"]),
     ("v10",       "v",   ["drive.speed_mm_s=10"]),
