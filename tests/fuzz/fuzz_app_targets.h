@@ -1,7 +1,7 @@
 // The bodies of the libFuzzer targets for what comes after the readers of fuzz_targets.h, and for
-// the app's parsers of user input (issue 23, "Not yet covered"):
-// - world: a scene the reader accepted, built into a world and deposited (D4, D5 and D9 lived
-//   there). Each input stays cheap by construction: the bed is clamped to 12 x 2 grain diameters
+// the app's parsers of user input:
+// - world: a scene the reader accepted, built into a world and deposited (where a scene the reader
+//   accepts could still abort or overflow). Each input stays cheap by construction: the bed is clamped to 12 x 2 grain diameters
 //   and the floor grains to at least half a grain, whatever the scene says.
 // - sweep: the sweep TOML reader (load_sweep), over a real folder holding a tiny scene.
 // - options: render's value parsers --frames, --camera and --size (app/replay.h,

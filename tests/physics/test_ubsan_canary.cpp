@@ -1,7 +1,7 @@
 // The canary of scripts/test.sh's clang UBSan stage (build-ubsan/, compiled with
 // -DSANDSLIDER_UBSAN_FLOAT_CAST): that build must stop at a double-to-integer conversion out of
 // range (-fsanitize=float-cast-overflow, which GCC's UBSan lacks). The expression is the one
-// behind D8 of issue 23 before its fix: the drive's step count, ceil(t_end / dt), cast to
+// behind a bug once found by a hostile test, before its fix: the drive's step count, ceil(t_end / dt), cast to
 // uint64_t with drive.speed_mm_s = 1e-300 (t_end = 1e298 s): undefined, and 0 on x86, so the run
 // had "steps": 0 and a verdict of stable. If the flag is dropped from the stage, this test fails.
 // In other builds it is not compiled.
