@@ -152,6 +152,11 @@ void run_run(RunArgs a) {
   } catch (const std::exception& e) {
     fail(kOutput, e.what());
   }
+  // the results' room, kept from the pictures for the whole run (a full disk warns, not stops)
+  ResultsReserve reserve;
+  if (const std::string why = reserve.take(out, results_bytes_bound(scene)); !why.empty())
+    std::cerr << "sandslider run: warning: " << why << ": should the disk fill during the run, the results may not fit"
+              << std::endl;
   if (frames->every_m() > 0)
     ex->set_frame_callback(frames->every_m(),
                            [&frames](const World& w, const Tool& s, double x, double due) { frames->frame(w, s, x, due); });
@@ -164,7 +169,9 @@ void run_run(RunArgs a) {
   try {
     res = ex->run(progress.fn());
     if (ex->interrupted()) {
-      // stopped at a step boundary: keep a checkpoint and the signals so far, then the frames
+      // stopped at a step boundary: keep a checkpoint and the signals so far (in the room kept
+      // for the results), then the frames
+      reserve.release();
       try {
         ex->save_checkpoint(out + "/checkpoint.state",
                             {{"scene_file", std::filesystem::absolute(a.scene).string()}, {"overrides", a.set}, {"scene_text", scene_text}});
@@ -204,7 +211,10 @@ void run_run(RunArgs a) {
     fail(kOutput, std::string("output failed during the run at x = ") + std::to_string(ex->travel_m() * 1e3) +
                       " mm: " + e.what());
   }
-  // what the simulation computed goes first, and a failure of the pictures cannot take it
+  // what the simulation computed goes first, and a failure of the pictures cannot take it: the
+  // room kept for it is given back now
+  frames->flush();
+  reserve.release();
   try {
     write_signals_csv(out + "/signals.csv", res.signals);
     write_topography_csv(out + "/topography.csv", res.topography, res.floor);

@@ -1,4 +1,5 @@
 // sandslider: the command-line front end. Subcommands live in app/cmd_*.cpp.
+#include <csignal>
 #include <iostream>
 #include <new>
 
@@ -10,6 +11,9 @@
 #include "physics/scene/scene.h"
 
 int main(int argc, char** argv) {
+  // a write past a file-size limit (ulimit -f) fails with EFBIG and is reported like any other
+  // failed write, instead of SIGXFSZ killing the process with a core dump and no message
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"sandslider " SANDSLIDER_VERSION
                " - a rigid slider dragged over a 2D bed of grains (DEM), its ripples measured and rendered.\n"
                "Scenes are TOML files (assets/scenes/); every key is listed by `sandslider keys`."};

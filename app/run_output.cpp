@@ -1,6 +1,12 @@
 #include "app/run_output.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -49,12 +55,68 @@ namespace {
 // What a run writes into its folder (and the temporary files of its atomic writes).
 bool run_output_name(const std::string& n) {
   static const char* const names[] = {"signals.csv", "topography.csv", "summary.json", "slider_force_profile.csv", "checkpoint.state",
-                                      "last_good.state", "recording.ssrec", "video.mp4"};
+                                      "last_good.state", "recording.ssrec", "video.mp4", ResultsReserve::kName};
   for (const char* k : names)
     if (n == k || n.rfind(std::string(k) + ".tmp", 0) == 0) return true;
   return n.rfind("recording.resumed.", 0) == 0 && n.size() > 6 && n.compare(n.size() - 6, 6, ".ssrec") == 0;
 }
 }  // namespace
+
+namespace {
+std::string g_reserve_path;  // the reserve file while it exists (removed at any exit)
+void remove_reserve() {
+  if (!g_reserve_path.empty()) ::unlink(g_reserve_path.c_str());
+  g_reserve_path.clear();
+}
+}  // namespace
+
+std::string ResultsReserve::take(const std::string& dir, uint64_t bytes) {
+  release();
+  const std::string path = dir + "/" + kName;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return path + ": " + std::strerror(errno);
+  static bool registered = false;
+  if (!registered) registered = std::atexit(remove_reserve) == 0;
+  g_reserve_path = path;
+  int rc = ::posix_fallocate(fd, 0, static_cast<off_t>(bytes));
+  if (rc == EOPNOTSUPP || rc == EINVAL) {
+    // a filesystem without fallocate: the same room, written as zeros
+    static const char zeros[65536] = {};
+    rc = 0;
+    for (uint64_t done = 0; done < bytes && rc == 0;) {
+      const size_t n = static_cast<size_t>(std::min<uint64_t>(sizeof zeros, bytes - done));
+      const ssize_t w = ::write(fd, zeros, n);
+      if (w < 0) rc = errno;
+      else done += static_cast<uint64_t>(w);
+    }
+    if (rc == 0 && ::fsync(fd) != 0) rc = errno;
+  }
+  ::close(fd);
+  if (rc == EFBIG) {
+    // a limit on the size of one file (ulimit -f), not a shortage of space: each result is a file
+    // of its own, smaller than the reserve, and the reserve would protect nothing
+    remove_reserve();
+    return "";
+  }
+  if (rc != 0) {
+    remove_reserve();
+    return "could not keep " + std::to_string((bytes + 1023) / 1024) + " KB free in " + dir + " for the results (" +
+           std::strerror(rc) + ")";
+  }
+  return "";
+}
+
+void ResultsReserve::release() { remove_reserve(); }
+
+uint64_t results_bytes_bound(const Scene& s) {
+  const double d = s.grains.diameter_m > 0 ? s.grains.diameter_m : 0.5e-3;
+  const double signal_rows = s.run.signal_every_m > 0 ? s.run.distance_m / s.run.signal_every_m + 2 : 2;
+  const double topo_rows = (s.run.distance_m + s.slider.length_m) / d + 2;
+  // 16 columns of at most 17 characters, 3 of topography, the summary with its kick responses
+  const double bytes = signal_rows * 16 * 18 + topo_rows * 3 * 18 + 8192 + 2048.0 * s.kick.at_m.size() +
+                       (s.output.force_profile ? 16384 : 0);
+  return static_cast<uint64_t>(std::min(bytes, 1e12));
+}
 
 void claim_check(const std::string& dir, bool overwrite) {
   std::error_code ec;

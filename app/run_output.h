@@ -1,6 +1,7 @@
 // Writers of the run's outputs: signals.csv, topography.csv, and the frames a scene asks for.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,24 @@ int claim_clear(const std::string& dir);
 // records into the first free name of recording.resumed.ssrec, recording.resumed.2.ssrec, ...:
 // what earlier resumes recorded stays.
 //
+// Room for a run's results (signals.csv, topography.csv, the force profile, summary.json), taken
+// in its folder before the run as a hidden file (RESERVE_NAME) and given back just before they
+// are written: frames or a recording that fill the disk during the run cannot take the space the
+// results need, so a finished run is not lost to its pictures. take() returns "" or why the room
+// could not be taken (the run then goes on without it); the file is removed on release() and at
+// any exit of the process.
+class ResultsReserve {
+ public:
+  static constexpr const char* kName = ".results.reserve";
+  std::string take(const std::string& dir, uint64_t bytes);
+  void release();
+  ~ResultsReserve() { release(); }
+};
+
+// An upper bound of the bytes a run of this scene writes as results (rows of signals.csv at
+// their widest, one topography row per grain diameter of track, the summary and kick responses).
+uint64_t results_bytes_bound(const Scene& s);
+
 // The pictures never cost the simulation its results: a frame or recording that cannot be
 // written (a full disk) stops the pictures, not the run; failure() then says what and where,
 // and the run writes its results all the same (then exits 4).

@@ -25,9 +25,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/run_output.h"
 #include "app/sweep.h"
 #include "cli_run.h"
 #include "physics/io/recording.h"
+#include "physics/scene/scene.h"
 
 namespace fs = std::filesystem;
 using cli_test::Result;
@@ -169,6 +171,8 @@ TEST(FullDisk, RunResultsThatDoNotFitLeaveNoHalfFileAndSayWhatWasKept) {
   const fs::path out = disk.dir / "out";
   const Result r = sh("run " + q(scene("fine-signals", text)) + " --cache " + cache() + " --out " + q(out) + " -q");
   EXPECT_EQ(r.code, 4) << r.out;
+  // the room for the results could not be kept before the run: said at its start
+  EXPECT_NE(r.out.find("could not keep"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("signals.csv: write failed: No space left on device"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("terminate called"), std::string::npos) << r.out;
   EXPECT_TRUE(temporaries(out).empty()) << temporaries(out)[0];
@@ -220,6 +224,36 @@ TEST(FullDisk, RunPicturesThatFillTheDiskStopAndTheResultsAreWritten) {
     EXPECT_EQ(rec.verify(), rec.frames());
   }
   EXPECT_FALSE(fs::exists(out / "checkpoint.state"));
+}
+
+// Results of 300 KB (a signals.csv row every 2 um) and pictures that fill the disk: the room kept
+// for the results before the run is theirs at its end, so the pictures stop and the finished run
+// is written whole, equal to a run with room; nothing of the reserve is left in the folder.
+// Without the reserve the recording takes the space and signals.csv cannot be written.
+TEST(FullDisk, RunResultsKeepTheirRoomWhenThePicturesFillTheDisk) {
+  std::string text = std::string(kTiny) + kPictures;
+  text.insert(text.find("[window]"), "signal_every_mm = 0.002\n");
+  const fs::path& ref = reference("fine-pictures", text);
+  const uint64_t bound = ss::app::results_bytes_bound(ss::load_scene(scene("fine-pictures", text).string()));
+  size_t results = 0, pictures = fs::file_size(ref / "recording.ssrec");
+  for (const char* f : {"signals.csv", "topography.csv", "summary.json"}) results += fs::file_size(ref / f);
+  ASSERT_GE(bound, results) << "the bound holds the results";
+  ASSERT_GT(pictures, 128u * 1024) << "the pictures can fill what is left";
+  FullDisk disk("run-reserve");
+  MOUNT_OR_SKIP(disk);
+  disk.leave_free(bound + 32 * 1024);
+  const fs::path out = disk.dir / "out";
+  const Result r = sh("run " + q(scene("fine-pictures", text)) + " --cache " + cache() + " --out " + q(out) + " -q");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_EQ(r.out.find("could not keep"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("No space left on device"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("summary.json are written"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(out / "signals.csv"), slurp(ref / "signals.csv"));
+  EXPECT_EQ(slurp(out / "topography.csv"), slurp(ref / "topography.csv"));
+  EXPECT_EQ(physics_of(out / "summary.json"), physics_of(ref / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / ss::app::ResultsReserve::kName));
+  EXPECT_TRUE(temporaries(out).empty()) << temporaries(out)[0];
+  complete_pngs(out / "frames");
 }
 
 // render into a full disk, as PNG frames and as an MP4: exit 4, the frames written are whole, no
