@@ -20,7 +20,22 @@ FIELDS = ["label", "sets", "seed", "growth_per_cycle", "growth_err", "n_fitted",
           "start_lambda_over_l", "wake_k1_growth", "wake_k2_growth", "wake_start_growth",
           "periodicity", "stable", "a_over_l", "mean_theta_deg", "spatula_contact_fraction",
           "mean_heap_grains", "drag_over_mg", "pressure_Pa", "max_overlap_over_d", "wall_seconds",
-          "exit", "binary"]
+          "exit", "binary", "first_swing_deg", "late_swing_deg"]
+
+
+def append_rows(path, rows):
+    """Appends rows to the CSV, in the columns of its own header when it has one (a CSV begun by
+    an older runner keeps its columns; new fields are left out of it)."""
+    header = FIELDS
+    if os.path.exists(path) and os.path.getsize(path) > 0:
+        with open(path, newline="") as f:
+            header = next(csv.reader(f))
+    new = not os.path.exists(path) or os.path.getsize(path) == 0
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=header, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerows(rows)
 
 
 def cell(v):
@@ -53,6 +68,11 @@ def row_of(label, sets, summary, code, binary):
         r["wake_" + name + "_growth"] = resp["wake"].get("growth_per_cycle")
         if name == "start":
             r["start_lambda_over_l"] = resp["theta"].get("lambda_over_l")
+    # the pitch's first and late swings after the kicks (mean over the kicks, degrees): a late swing
+    # well above the noise floor is a sustained oscillation, whatever the first swings' decay says
+    for f, key in [("first_swing_deg", "first_swing_deg"), ("late_swing_deg", "late_swing_deg")]:
+        v = [x["theta"].get(key) for x in kicks if isinstance(x.get("theta", {}).get(key), (int, float))]
+        r[f] = sum(v) / len(v) if v else None
     return {f: cell(r.get(f)) for f in FIELDS}
 
 
@@ -76,12 +96,7 @@ def refit(a, runs):
             continue
         summary["kick"] = json.loads(p.stdout)
         rows.append(row_of(label, sets, summary, 0, a.bin + " (refit)"))
-    new = not os.path.exists(a.csv)
-    with open(a.csv, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(a.csv, rows)
     print("run_kicks: refitted %d runs into %s" % (len(rows), a.csv), file=sys.stderr)
 
 
@@ -134,12 +149,7 @@ def main():
                 pass
             row = row_of(label, sets, summary, code, a.bin)
             with lock:
-                new = not os.path.exists(a.csv)
-                with open(a.csv, "a", newline="") as f:
-                    w = csv.DictWriter(f, fieldnames=FIELDS)
-                    if new:
-                        w.writeheader()
-                    w.writerow(row)
+                append_rows(a.csv, [row])
                 print("run_kicks: %s exit %d in %.0f s: growth %s +- %s" %
                       (label, code, time.time() - t0, row.get("growth_per_cycle"), row.get("growth_err")), file=sys.stderr)
 

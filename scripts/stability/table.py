@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The growth-rate map as a Markdown table: one row per setting (a run's label without its `_s<bed>`),
 over the beds: the pitch's growth per cycle after the kicks (mean and standard error), the late
-swing over the first, the kicks' wavelength, the wake's periodicity and verdicts, the mean pitch,
+swing over the first, the pitch's late swing after the kicks in degrees (with its standard error:
+well above the noise floor, a sustained oscillation), the kicks' wavelength, the wake's periodicity and verdicts, the mean pitch,
 the spatula's contact fraction and a/l. Runs that stopped with an error are counted as failed.
 
   python3 scripts/stability/table.py RESULTS.csv [PREFIX ...]
@@ -29,8 +30,8 @@ def main():
     for r in rows:
         groups.setdefault(r["label"].rsplit("_s", 1)[0], []).append(r)
     order = want or list(groups)
-    print("| setting | σ after the kicks | beds | late / first swing | λ after the kicks / l | wake periodicity | verdict \"ripples\" | ⟨θ⟩ (°) | spatula touching | a/l |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| setting | σ after the kicks | beds | late / first swing | late θ swing (°) | λ after the kicks / l | wake periodicity | verdict \"ripples\" | ⟨θ⟩ (°) | spatula touching | a/l |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for pre in order:
         rs = groups.get(pre, [])
         ok = [r for r in rs if r["exit"] == "0"]
@@ -39,8 +40,10 @@ def main():
         failed = len(rs) - len(ok)
         beds = "%d%s" % (len(g), " (%d stopped)" % failed if failed else "")
         rip = sum(1 for r in ok if r["stable"] == "false")
-        print("| %s | %+.2f ± %.2f | %s | %.2f | %.1f | %.2f | %d of %d | %.1f | %.0f %% | %.3f |" % (
-            pre, mean(g), se, beds, mean([num(r.get("late_over_first")) for r in ok]),
+        late = [num(r.get("late_swing_deg")) for r in ok if num(r.get("late_swing_deg")) is not None]
+        late_se = st.stdev(late) / math.sqrt(len(late)) if len(late) > 1 else float("nan")
+        print("| %s | %+.2f ± %.2f | %s | %.2f | %.1f ± %.1f | %.1f | %.2f | %d of %d | %.1f | %.0f %% | %.3f |" % (
+            pre, mean(g), se, beds, mean([num(r.get("late_over_first")) for r in ok]), mean(late), late_se,
             mean([num(r["lambda_over_l"]) for r in ok]), mean([num(r["periodicity"]) for r in ok]), rip, len(ok),
             mean([num(r["mean_theta_deg"]) for r in ok]), 100 * mean([num(r["spatula_contact_fraction"]) for r in ok]),
             mean([num(r["a_over_l"]) for r in ok])))
