@@ -257,6 +257,9 @@ void Experiment::begin_drive_loop() {
   loop_.active_n = 0;
   loop_.wall = 0;
   loop_.started = true;
+  // the scraping test: which grains the plough has ahead of it now, where they end
+  if (s.slider.mode == SliderMode::Fixed)
+    scraping_ = std::make_unique<ScrapingMeter>(*world_, *slider_, 0.5 * s.run.distance_m);
 }
 
 nlohmann::json Experiment::kick_summary(const ExperimentResult& res) const {
@@ -321,6 +324,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     check_above_floor(s, *slider_, travel_m(), w);
     const double drive_x = slider_->drive_v * slider_->drive_t;
     if (profile_ && drive_x >= s.output.force_profile_from_m) profile_->add(*slider_);
+    if (scraping_) scraping_->add(w, *slider_, drive_x, s.run.heap_speed_fraction * s.drive.speed_m_s);
     if (drive_x >= loop_.next_signal) {
       loop_.signals.push_back(sample());
       loop_.next_signal += s.run.signal_every_m;
@@ -426,6 +430,7 @@ ExperimentResult Experiment::run(const ProgressFn& progress) {
     res.force_profile = profile_->rows(*slider_);
     j["force_profile_samples"] = profile_->samples();
   }
+  if (scraping_) j.update(scraping_->summary(w, *slider_));
   res.summary = j;
   return res;
 }
@@ -489,6 +494,7 @@ void Experiment::save_checkpoint(const std::string& path, const nlohmann::json& 
   h["experiment"]["signals"] = rows;
   if (energy_) h["experiment"]["energy"] = energy_->save();
   if (profile_) h["experiment"]["force_profile"] = profile_->save();
+  if (scraping_) h["experiment"]["scraping"] = scraping_->save();
   save_state(*world_, path, h);
 }
 
@@ -527,6 +533,11 @@ std::unique_ptr<Experiment> Experiment::resume(const Scene& s, const std::string
     if (s.output.force_profile) {
       ex->profile_ = std::make_unique<ForceProfile>(*ex->slider_, s);
       if (e.contains("force_profile")) ex->profile_->load(e.at("force_profile"));
+    }
+    // a checkpoint of a fixed run made before the scraping test existed resumes without it
+    if (e.contains("scraping")) {
+      ex->scraping_ = std::make_unique<ScrapingMeter>();
+      ex->scraping_->load(e.at("scraping"));
     }
   } catch (const nlohmann::json::exception& err) {
     throw StateFileError(path + ": checkpoint header incomplete: " + err.what());

@@ -18,6 +18,7 @@
 #include "physics/experiment/bed.h"
 #include "physics/analysis/energy.h"
 #include "physics/analysis/force_profile.h"
+#include "physics/analysis/scraping.h"
 #include "physics/scene/scene.h"
 #include "physics/tools/slider.h"
 #include "physics/snapshot/snapshot.h"
@@ -120,6 +121,7 @@ class Experiment {
   FrameFn on_frame_;
   std::unique_ptr<EnergyAccount> energy_;
   std::unique_ptr<ForceProfile> profile_;  // output.force_profile
+  std::unique_ptr<ScrapingMeter> scraping_;  // slider.mode = fixed: the scraping test
   double max_overlap_m_ = 0;  // largest overlap of any step since the slider was placed
 };
 
