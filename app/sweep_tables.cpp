@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -141,6 +142,17 @@ RunRecord read_run(const std::string& out, const SweepRun& r) {
 
 namespace {
 
+// The scraping test's values of summary.json that the tables carry (fixed runs only):
+// results.csv has the first four, points.csv the mean and std of each over the seeds, and
+// n_scraping, the seeds with an efficiency.
+constexpr const char* kScrapingKeys[] = {"scraping_efficiency",
+                                         "scraping_under_share",
+                                         "scraping_drag_over_heap_weight",
+                                         "scraping_lift_over_heap_weight",
+                                         "scraping_spatula_drag_over_heap_weight",
+                                         "scraping_spatula_lift_over_heap_weight"};
+constexpr size_t kScrapingResultKeys = 4;
+
 struct Stat {
   size_t n = 0;
   double sum = 0, sum2 = 0;
@@ -171,7 +183,8 @@ Tally write_tables(const Sweep& s, const std::string& out) {
   res << "id,point";
   for (const auto& k : s.keys) res << "," << csv_field(k);
   res << ",seed,wavelength_mm,amplitude_mm,lambda_over_l,a_over_l,pressure_Pa,mean_theta_deg,periodicity,stable,"
-         "growth_per_cycle,growth_err,kick_lambda_over_l,wall_seconds,status,error\n";
+         "growth_per_cycle,growth_err,kick_lambda_over_l,scraping_efficiency,scraping_under_share,"
+         "scraping_drag_over_heap_weight,scraping_lift_over_heap_weight,wall_seconds,status,error\n";
   for (size_t i = 0; i < s.runs.size(); ++i) {
     const SweepRun& r = s.runs[i];
     const RunRecord& rec = recs[i];
@@ -190,6 +203,8 @@ Tally write_tables(const Sweep& s, const std::string& out) {
     const nlohmann::json kick = ok && j.contains("kick") && j["kick"].is_object() ? j["kick"] : nlohmann::json::object();
     auto kcol = [&](const char* key) { return ok ? fmt_double(num_or_nan(kick, key)) : std::string(); };
     res << "," << kcol("growth_per_cycle") << "," << kcol("growth_err") << "," << kcol("lambda_over_l");
+    // the scraping test (fixed runs only; empty for the others)
+    for (size_t q = 0; q < kScrapingResultKeys; ++q) res << "," << col(kScrapingKeys[q]);
     res << "," << col("wall_seconds") << ",";
     switch (rec.status) {
       case RunStatus::Ok: res << "ok,"; ++tally.ok; break;
@@ -211,11 +226,14 @@ Tally write_tables(const Sweep& s, const std::string& out) {
   pts << ",slider_length_mm,slider_mass_g,front_angle_deg,push_dx_mm,push_dy_mm,pressure_Pa,n_seeds,n_ok,n_failed,"
          "n_pending,lambda_over_l_mean,lambda_over_l_std,n_lambda,a_over_l_mean,a_over_l_std,wavelength_mm_mean,"
          "wavelength_mm_std,amplitude_mm_mean,amplitude_mm_std,periodicity_mean,periodicity_std,fraction_unstable,"
-         "mean_theta_deg_mean,growth_per_cycle_mean,growth_per_cycle_se,n_growth\n";
+         "mean_theta_deg_mean,growth_per_cycle_mean,growth_per_cycle_se,n_growth";
+  for (const char* key : kScrapingKeys) pts << "," << key << "_mean," << key << "_std";
+  pts << ",n_scraping\n";
   for (size_t p = 0; p < s.points.size(); ++p) {
     const SweepRun* first = nullptr;
     size_t n = 0, ok = 0, failed = 0, pending = 0, unstable = 0;
     Stat lam, al, wl, am, per, th, gr;
+    std::vector<Stat> scr(std::size(kScrapingKeys));
     for (size_t i = 0; i < s.runs.size(); ++i) {
       if (s.runs[i].point != p) continue;
       if (!first) first = &s.runs[i];
@@ -233,6 +251,7 @@ Tally write_tables(const Sweep& s, const std::string& out) {
       per.add(num_or_nan(j, "periodicity"));
       th.add(num_or_nan(j, "mean_theta_deg"));
       if (j.contains("kick") && j["kick"].is_object()) gr.add(num_or_nan(j["kick"], "growth_per_cycle"));
+      for (size_t q = 0; q < scr.size(); ++q) scr[q].add(num_or_nan(j, kScrapingKeys[q]));
       if (j.contains("stable") && j["stable"].is_boolean() && !j["stable"].get<bool>()) ++unstable;
     }
     pts << p;
@@ -245,7 +264,9 @@ Tally write_tables(const Sweep& s, const std::string& out) {
         << f(al.mean()) << "," << f(al.sd()) << "," << f(wl.mean()) << "," << f(wl.sd()) << "," << f(am.mean()) << ","
         << f(am.sd()) << "," << f(per.mean()) << "," << f(per.sd()) << ","
         << (ok ? f(double(unstable) / double(ok)) : std::string()) << "," << f(th.mean()) << "," << f(gr.mean()) << ","
-        << f(gr.n >= 2 ? gr.sd() / std::sqrt(double(gr.n)) : kNaN) << "," << gr.n << "\n";
+        << f(gr.n >= 2 ? gr.sd() / std::sqrt(double(gr.n)) : kNaN) << "," << gr.n;
+    for (const Stat& q : scr) pts << "," << f(q.mean()) << "," << f(q.sd());
+    pts << "," << scr.front().n << "\n";
   }
   write_text_atomic(out + "/results.csv", res.str());
   write_text_atomic(out + "/points.csv", pts.str());

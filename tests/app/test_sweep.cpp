@@ -167,7 +167,8 @@ TEST(Sweep, RowsAndAggregatesAreCorrect) {
   const std::string header = slurp(d / "results.csv").substr(0, slurp(d / "results.csv").find('\n'));
   EXPECT_EQ(header,
             "id,point,slider.mass_g,seed,wavelength_mm,amplitude_mm,lambda_over_l,a_over_l,pressure_Pa,mean_theta_deg,"
-            "periodicity,stable,growth_per_cycle,growth_err,kick_lambda_over_l,wall_seconds,status,error");
+            "periodicity,stable,growth_per_cycle,growth_err,kick_lambda_over_l,scraping_efficiency,scraping_under_share,"
+            "scraping_drag_over_heap_weight,scraping_lift_over_heap_weight,wall_seconds,status,error");
   const char* masses[] = {"0.0102", "0.0102", "0.02", "0.02"};
   const char* seeds[] = {"1", "2", "1", "2"};
   for (size_t i = 0; i < rows.size(); ++i) {
@@ -527,9 +528,19 @@ TEST(Sweep, PointsAggregateMeanAndSpreadOverSeeds) {
                           {"stable", stable},
                           {"wall_seconds", 2.0}};
   };
-  put(0, summary(5.0, 0.01, false, 0.5));
-  put(1, summary(6.0, 0.02, false, 0.6));
-  put(2, summary(nullptr, 0.03, true, 0.1));  // no wavelength: left out of the lambda mean
+  // the scraping test's values (fixed runs): two seeds with an efficiency, one with none (null)
+  auto scraping = [](nlohmann::json j, nlohmann::json eff, double under, double drag, double lift) {
+    j["scraping_efficiency"] = eff;
+    j["scraping_under_share"] = under;
+    j["scraping_drag_over_heap_weight"] = drag;
+    j["scraping_lift_over_heap_weight"] = lift;
+    j["scraping_spatula_drag_over_heap_weight"] = 0.5 * drag;
+    j["scraping_spatula_lift_over_heap_weight"] = 0.5 * lift;
+    return j;
+  };
+  put(0, scraping(summary(5.0, 0.01, false, 0.5), 0.6, 0.3, 0.8, 0.4));
+  put(1, scraping(summary(6.0, 0.02, false, 0.6), 0.8, 0.1, 1.0, 0.6));
+  put(2, scraping(summary(nullptr, 0.03, true, 0.1), nullptr, 0.2, 0.9, 0.5));  // no wavelength: left out of the lambda mean
   put(3, summary(4.0, 0.05, false, 0.4));
   {
     const fs::path rd = d / "runs" / m["runs"][4]["id"].get<std::string>();
@@ -551,7 +562,18 @@ TEST(Sweep, PointsAggregateMeanAndSpreadOverSeeds) {
   EXPECT_NEAR(num(a.at("amplitude_mm_mean")), 0.16, 1e-12);
   EXPECT_NEAR(num(a.at("periodicity_mean")), 0.4, 1e-12);
   EXPECT_NEAR(num(a.at("fraction_unstable")), 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(a.at("n_scraping"), "2");  // the seeds with an efficiency
+  EXPECT_NEAR(num(a.at("scraping_efficiency_mean")), 0.7, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_efficiency_std")), std::sqrt(0.02), 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_under_share_mean")), 0.2, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_under_share_std")), 0.1, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_drag_over_heap_weight_mean")), 0.9, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_lift_over_heap_weight_mean")), 0.5, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_spatula_drag_over_heap_weight_mean")), 0.45, 1e-12);
+  EXPECT_NEAR(num(a.at("scraping_spatula_lift_over_heap_weight_std")), 0.05, 1e-12);
   const Row& b = pts[1];
+  EXPECT_EQ(b.at("n_scraping"), "0");  // not a fixed run: no scraping values
+  EXPECT_EQ(b.at("scraping_efficiency_mean"), "");
   EXPECT_EQ(b.at("n_ok"), "1");
   EXPECT_EQ(b.at("n_failed"), "1");
   EXPECT_EQ(b.at("n_pending"), "1");
@@ -560,6 +582,10 @@ TEST(Sweep, PointsAggregateMeanAndSpreadOverSeeds) {
   EXPECT_NEAR(num(b.at("pressure_Pa")), 0.02e-3 * 9.81 / (8e-3 * 0.5e-3), 1e-9);
   const auto rows = read_csv(d / "results.csv");
   EXPECT_EQ(rows[2].at("lambda_over_l"), "");
+  EXPECT_EQ(rows[0].at("scraping_efficiency"), "0.6");
+  EXPECT_EQ(rows[1].at("scraping_lift_over_heap_weight"), "0.6");
+  EXPECT_EQ(rows[2].at("scraping_efficiency"), "");
+  EXPECT_EQ(rows[3].at("scraping_under_share"), "");
   EXPECT_EQ(rows[4].at("status"), "failed");
   EXPECT_EQ(rows[4].at("error"), "exit 3: sandslider: error: blow-up at step 7");
   EXPECT_EQ(rows[5].at("status"), "pending");
