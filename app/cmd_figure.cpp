@@ -1,7 +1,7 @@
-// sandslider figure RESULTS_DIR|points.csv --kind pressure|push|angle [--out FILE.png|.pdf|.svg]
+// sandslider figure RESULTS_DIR|points.csv --kind pressure|push|angle|scraping [--out FILE.png|.pdf|.svg]
 // sandslider figure RUN_DIR... --kind force_profile
-// The paper's figure types (Fig. 5b, 4, 6) from a sweep's points.csv, with error bars
-// over seeds; its Fig. 7 from runs' slider_force_profile.csv.
+// The paper's figure types (Fig. 5b, 4, 6, and its scraping test of Sec. III.C) from a sweep's
+// points.csv, with error bars over seeds; its Fig. 7 from runs' slider_force_profile.csv.
 #include <cstdio>
 #include <iostream>
 
@@ -17,14 +17,14 @@ void add_figure_command(CLI::App& app) {
   auto list = std::make_shared<bool>(false);
   CLI::App* c = app.add_subcommand(
       "figure",
-      "Plot a sweep as the paper's figures: pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6); or runs' force "
-      "profiles: force_profile (Fig. 7)");
+      "Plot a sweep as the paper's figures: pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), scraping (Sec. "
+      "III.C); or runs' force profiles: force_profile (Fig. 7)");
   auto inputs = std::make_shared<std::vector<std::string>>();
   c->add_option("results", *inputs,
                 "sweep output folder, or its points.csv; force_profile: one or more run folders (or their "
                 "slider_force_profile.csv)");
   c->add_option("--kind,-k", opt->kind,
-                "pressure | push | angle | force_profile (default: the sweep file's [sweep] figure)");
+                "pressure | push | angle | scraping | force_profile (default: the sweep file's [sweep] figure)");
   c->add_option("--out,-o", opt->out, "FILE.png, FILE.pdf or FILE.svg (default: <folder>/figure_<kind>.png)");
   c->add_option("--device", opt->device,
                 "PLplot device: auto (pngcairo/pdfcairo when installed, else mem for PNG and pdf), mem, pngcairo, "

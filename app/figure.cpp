@@ -81,17 +81,24 @@ struct Pt {
 struct Series {
   double key = kNaN;
   std::string label;
-  std::vector<Pt> pts[2];
+  std::vector<Pt> pts[3];
+  int role = 0;  // 0: the panels' mean_col, 1: their mean_col2 (a second quantity of the same group)
 };
 struct Panel {
   std::string ylabel, mean_col, sd_col;
   std::string xlabel = {};  // this panel's own x axis ("" = the spec's, on the last panel only)
+  // a second quantity drawn beside the first in this panel, and the names of the two in its legend
+  std::string mean_col2 = {}, sd_col2 = {};
+  std::string name = {}, name2 = {};
 };
 struct Spec {
   std::string xcol, gcol, xlabel, title;
   std::string group_prefix, group_unit;  // label "prefix = value unit"
   std::vector<Panel> panels;
   bool stability_legend = true;  // filled: ripples, open: stable (points of a sweep)
+  std::string n_col = {};        // set: error bars are standard errors, sd / sqrt(this column)
+  std::string needs = {};        // set: a sweep whose first panel has no point is refused, saying this
+  bool legend_each_panel = false;  // each panel its own legend, with its quantities' names
 };
 
 Spec spec_for(const std::string& kind) {
@@ -120,6 +127,33 @@ Spec spec_for(const std::string& kind) {
     s.group_prefix = "P = ";
     s.group_unit = " Pa";
     s.panels = {{"#gl / l", "lambda_over_l_mean", "lambda_over_l_std"}, {"a / l", "a_over_l_mean", "a_over_l_std"}};
+  } else if (kind == "scraping") {
+    s.xcol = "front_angle_deg";
+    s.gcol = "slider_length_mm";
+    s.xlabel = "spatula angle #ga (deg)";
+    s.title = "scraping at #gh = 0 (paper Sec. III.C)";
+    s.group_prefix = "l = ";
+    s.group_unit = " mm";
+    Panel share{"area share", "scraping_efficiency_mean", "scraping_efficiency_std"};
+    share.mean_col2 = "scraping_under_share_mean";
+    share.sd_col2 = "scraping_under_share_std";
+    share.name = "heap (efficiency)";
+    share.name2 = "under";
+    Panel drag{"drag / W#dheap#u", "scraping_drag_over_heap_weight_mean", "scraping_drag_over_heap_weight_std"};
+    drag.mean_col2 = "scraping_spatula_drag_over_heap_weight_mean";
+    drag.sd_col2 = "scraping_spatula_drag_over_heap_weight_std";
+    drag.name = "whole slider";
+    drag.name2 = "spatula + corner";
+    Panel lift{"lift / W#dheap#u", "scraping_lift_over_heap_weight_mean", "scraping_lift_over_heap_weight_std"};
+    lift.mean_col2 = "scraping_spatula_lift_over_heap_weight_mean";
+    lift.sd_col2 = "scraping_spatula_lift_over_heap_weight_std";
+    lift.name = drag.name;
+    lift.name2 = drag.name2;
+    s.panels = {share, drag, lift};
+    s.stability_legend = false;
+    s.n_col = "n_scraping";
+    s.needs = "the scraping figure needs runs in slider.mode = \"fixed\" (assets/sweeps/scraping.toml)";
+    s.legend_each_panel = true;
   } else if (kind == "force_profile") {
     s.title = "mean normal force on the slider's disks (paper Fig. 7)";
     s.panels = {{"spatula: N (#gmN)", "", "", "along the spatula, from the front corner to its end (mm)"},
@@ -127,7 +161,8 @@ Spec spec_for(const std::string& kind) {
     s.stability_legend = false;
   } else {
     throw FigureError("--kind " + kind +
-                      ": one of pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), force_profile (Fig. 7)");
+                      ": one of pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), scraping (Sec. III.C), "
+                      "force_profile (Fig. 7)");
   }
   return s;
 }
@@ -202,29 +237,46 @@ std::vector<Series> build_series(const Table& t, const Spec& spec) {
   const int xc = t.col(spec.xcol), gc = t.col(spec.gcol), okc = t.col("n_ok"), uc = t.col("fraction_unstable");
   for (const auto& [name, c] : {std::pair{spec.xcol, xc}, {spec.gcol, gc}, {std::string("n_ok"), okc}})
     if (c < 0) throw FigureError(t.path + ": no column " + name + " (is it a sweep's points.csv?)");
-  std::vector<int> mc, sc;
+  // per role (the panels' first and second quantity), each panel's mean and sd columns
+  std::vector<int> mc[2], sc[2];
+  bool second = false;
   for (const auto& p : spec.panels) {
-    mc.push_back(t.col(p.mean_col));
-    sc.push_back(t.col(p.sd_col));
-    if (mc.back() < 0) throw FigureError(t.path + ": no column " + p.mean_col);
+    mc[0].push_back(t.col(p.mean_col));
+    sc[0].push_back(t.col(p.sd_col));
+    if (mc[0].back() < 0) throw FigureError(t.path + ": no column " + p.mean_col);
+    mc[1].push_back(p.mean_col2.empty() ? -1 : t.col(p.mean_col2));
+    sc[1].push_back(p.sd_col2.empty() ? -1 : t.col(p.sd_col2));
+    if (!p.mean_col2.empty() && mc[1].back() < 0) throw FigureError(t.path + ": no column " + p.mean_col2);
+    second = second || !p.mean_col2.empty();
   }
+  const int nc = spec.n_col.empty() ? -1 : t.col(spec.n_col);
+  if (!spec.n_col.empty() && nc < 0) throw FigureError(t.path + ": no column " + spec.n_col);
   std::vector<Series> out;
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const double x = t.num(r, xc), g = t.num(r, gc), nok = t.num(r, okc);
     if (!std::isfinite(x) || !(nok > 0)) continue;
-    Series* s = nullptr;
-    for (auto& e : out)
-      if ((std::isnan(g) && std::isnan(e.key)) || std::fabs(e.key - g) <= 1e-6 * std::max(1.0, std::fabs(g))) s = &e;
-    if (!s) {
-      out.emplace_back();
-      s = &out.back();
-      s->key = g;
-      s->label = std::isnan(g) ? std::string("all") : spec.group_prefix + fmt_g(g) + spec.group_unit;
-    }
-    const bool unstable = t.num(r, uc) >= 0.5;
-    for (size_t p = 0; p < spec.panels.size(); ++p) {
-      const double y = t.num(r, mc[p]), sd = t.num(r, sc[p]);
-      if (std::isfinite(y)) s->pts[p].push_back({x, y, std::isfinite(sd) ? sd : 0.0, unstable});
+    // standard errors: the sd over the n seeds that have the value, over sqrt(n)
+    const double n = nc >= 0 ? t.num(r, nc) : kNaN;
+    const double err_scale = nc < 0 ? 1.0 : (n >= 2 ? 1.0 / std::sqrt(n) : 0.0);
+    for (int role = 0; role < (second ? 2 : 1); ++role) {
+      Series* s = nullptr;
+      for (auto& e : out)
+        if (e.role == role &&
+            ((std::isnan(g) && std::isnan(e.key)) || std::fabs(e.key - g) <= 1e-6 * std::max(1.0, std::fabs(g))))
+          s = &e;
+      if (!s) {
+        out.emplace_back();
+        s = &out.back();
+        s->key = g;
+        s->role = role;
+        s->label = std::isnan(g) ? std::string("all") : spec.group_prefix + fmt_g(g) + spec.group_unit;
+      }
+      const bool unstable = t.num(r, uc) >= 0.5;
+      for (size_t p = 0; p < spec.panels.size(); ++p) {
+        if (mc[role][p] < 0) continue;
+        const double y = t.num(r, mc[role][p]), sd = t.num(r, sc[role][p]) * err_scale;
+        if (std::isfinite(y)) s->pts[p].push_back({x, y, std::isfinite(sd) ? sd : 0.0, unstable});
+      }
     }
   }
   // a sweep that never varied the x column would draw every point on one vertical line: refuse,
@@ -244,7 +296,8 @@ std::vector<Series> build_series(const Table& t, const Spec& spec) {
     throw FigureError(t.path + ": every point has the same " + spec.xcol + " (" + fmt_g(t.num(0, xc)) +
                       "), so a --kind figure against it would be one vertical line" + hint);
   }
-  std::sort(out.begin(), out.end(), [](const Series& a, const Series& b) { return a.key < b.key; });
+  std::sort(out.begin(), out.end(),
+            [](const Series& a, const Series& b) { return a.key != b.key ? a.key < b.key : a.role < b.role; });
   for (auto& s : out)
     for (auto& v : s.pts) std::sort(v.begin(), v.end(), [](const Pt& a, const Pt& b) { return a.x < b.x; });
   return out;
@@ -291,7 +344,11 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
   };
   bool own_x = false;
   for (const auto& p : spec.panels) own_x = own_x || !p.xlabel.empty();
-  const double left = 0.11, right = own_x ? 0.64 : 0.70, top = 0.87, bottom = 0.12, gap = own_x ? 0.13 : 0.08;
+  const double left = 0.11, right = own_x ? 0.64 : (spec.legend_each_panel ? 0.68 : 0.70), top = 0.87,
+               bottom = 0.12, gap = own_x ? 0.13 : 0.08;
+  // legends name the group only when there are several
+  bool several_groups = false;
+  for (const auto& sr : series) several_groups = several_groups || sr.key != series.front().key;
   const double h = (top - bottom - gap * double(np - 1)) / double(np);
   for (size_t p = 0; p < np; ++p) {
     double y1 = 0;
@@ -352,16 +409,23 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
       }
       pls.schr(0, 0.9);
     }
-    if (p == 0) {
-      // legend: one entry per series, then what filled and open mean
+    if (p == 0 || spec.legend_each_panel) {
+      // legend: one entry per series (each panel's own, named by its quantities, when the panels
+      // draw different ones), then what filled and open mean
+      const Panel& pn = spec.panels[p];
+      std::vector<size_t> shown;
+      for (size_t k = 0; k < series.size(); ++k)
+        if (!spec.legend_each_panel || series[k].role == 0 || !pn.mean_col2.empty()) shown.push_back(k);
       const int extra = spec.stability_legend ? 2 : 0;
-      const int ns = static_cast<int>(series.size()) + extra;
+      const int ns = static_cast<int>(shown.size()) + extra;
       std::vector<PLINT> opts, tcol, lcol, lsty, scol, snum;
       std::vector<PLFLT> lwid, sscale;
       std::vector<std::string> texts, syms;
-      for (size_t k = 0; k < series.size(); ++k) {
+      for (size_t k : shown) {
         opts.push_back(PL_LEGEND_LINE | PL_LEGEND_SYMBOL);
-        texts.push_back(series[k].label);
+        const std::string& name = series[k].role == 0 ? pn.name : pn.name2;
+        if (!spec.legend_each_panel || name.empty()) texts.push_back(series[k].label);
+        else texts.push_back(several_groups ? series[k].label + ": " + name : name);
         syms.push_back(kFilled[k % 4]);
         tcol.push_back(1);
         lcol.push_back(3 + static_cast<int>(k % kNColors));
@@ -393,8 +457,12 @@ void draw(plstream& pls, const Spec& spec, const std::vector<Series>& series, co
       for (auto& t : syms) sp.push_back(t.c_str());
       PLFLT lw = 0, lh = 0;
       pls.width(1.0);
-      pls.legend(&lw, &lh, PL_LEGEND_BOUNDING_BOX, PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_INSIDE | PL_POSITION_SUBPAGE,
-                 0.015, 0.13, 0.05,
+      // one legend for the figure: at the page's top right; one per panel: right of its panel
+      const PLINT where = spec.legend_each_panel
+                              ? PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT
+                              : PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_INSIDE | PL_POSITION_SUBPAGE;
+      pls.legend(&lw, &lh, PL_LEGEND_BOUNDING_BOX, where, spec.legend_each_panel ? 0.02 : 0.015,
+                 spec.legend_each_panel ? 0.0 : 0.13, 0.05,
                  0, 1, 1, 0, 0, ns, opts.data(), 0.8, 0.8, 2.0, 0.0, tcol.data(), tp.data(), nullptr, nullptr,
                  nullptr, nullptr, lcol.data(), lsty.data(), lwid.data(), scol.data(), sscale.data(), snum.data(),
                  sp.data());
@@ -548,7 +616,8 @@ std::string make_figure(const FigureOptions& opt) {
                         " reads one sweep folder (several inputs are for --kind force_profile)");
     std::string sweep_name;
     read_sweep_series(in, folder, kind, sweep_name, spec, series, logx);
-    subtitle = "sweep " + pl_escape(sweep_name) + "; error bars: standard deviation over seeds";
+    subtitle = "sweep " + pl_escape(sweep_name) + "; error bars: standard " +
+               (spec.n_col.empty() ? "deviation" : "error") + " over seeds";
   }
   return write_figure(opt, in, folder, kind, spec, series, logx, subtitle);
 }
@@ -578,7 +647,7 @@ static void read_sweep_series(fs::path& in, fs::path& folder, std::string& kind,
     }
   }
   if (kind.empty())
-    throw FigureError("--kind is needed (pressure, push or angle): the sweep names no [sweep] figure");
+    throw FigureError("--kind is needed (pressure, push, angle or scraping): the sweep names no [sweep] figure");
   if (kind == "force_profile")
     throw FigureError(in.string() + ": --kind force_profile reads run folders, not a sweep's points.csv");
   spec = spec_for(kind);
@@ -586,6 +655,11 @@ static void read_sweep_series(fs::path& in, fs::path& folder, std::string& kind,
   series = build_series(table, spec);
   if (series.empty())
     throw FigureError(in.string() + ": no point has a finished run yet (n_ok = 0 everywhere)");
+  if (!spec.needs.empty()) {
+    bool any = false;
+    for (const auto& sr : series) any = any || !sr.pts[0].empty();
+    if (!any) throw FigureError(in.string() + ": no point has a " + spec.panels[0].mean_col + ": " + spec.needs);
+  }
   logx = false;
   if (kind == "pressure") {
     double lo = std::numeric_limits<double>::infinity(), hi = 0;

@@ -2,9 +2,11 @@
 //   pressure: lambda/l and a/l against P, one series per slider length l   (paper Fig. 5b)
 //   push:     a against the push point dx, one series per dy                (paper Fig. 4)
 //   angle:    lambda/l and a/l against the spatula angle alpha, one per P  (paper Fig. 6)
+//   scraping: where the scraped grains end (heap, under) and the drag and lift over the heap's
+//             weight against alpha, from fixed-mode runs, one per l        (paper Sec. III.C)
 //   force_profile: from runs, not a sweep: the mean normal force on each disk along the spatula
 //             and the plate, one series per slider mode                    (paper Fig. 7)
-// Error bars are the standard deviation over seeds; filled symbols mark points whose runs are
+// Error bars are the standard deviation over seeds (scraping: the standard error); filled symbols mark points whose runs are
 // mostly unstable (ripples), open symbols mostly stable ones.
 #pragma once
 
@@ -28,7 +30,7 @@ struct FigureOptions {
   std::string input;          // a sweep folder (its points.csv), points.csv or results.csv (its points.csv);
                               // force_profile: a run folder or its slider_force_profile.csv
   std::vector<std::string> more_inputs;  // force_profile: further runs
-  std::string kind;           // pressure | push | angle | force_profile ("" = the sweep's [sweep] figure)
+  std::string kind;           // pressure | push | angle | scraping | force_profile ("" = the sweep's [sweep] figure)
   std::string out;            // FILE.png | .pdf | .svg ("" = <folder>/figure_<kind>.png)
   std::string device = "auto";  // PLplot device; auto: pngcairo/pdfcairo when installed, else mem (PNG), pdf, svg
   std::string title;          // "" = a title naming the paper's figure and the sweep

@@ -48,7 +48,7 @@ struct Sweep {
   std::string name;                    // [sweep] name or the file stem
   std::string scene;                   // absolute path of the base scene
   std::string scene_digest;            // 16 hex of the scene file's bytes (a changed scene is refused on resume)
-  std::string figure;                  // optional hint: pressure | push | angle
+  std::string figure;                  // optional hint: pressure | push | angle | scraping
   std::vector<std::pair<std::string, std::string>> fixed;  // [set]: key -> TOML value text
   std::vector<std::string> keys;       // parameter columns: every key a point or the grid sets, sorted
   std::vector<SweepPoint> points;

@@ -210,8 +210,9 @@ void read_sweep_table(const toml::table& root, const std::string& path, Sweep& s
   s.scene_digest = hex(fnv1a(read_file_bytes(s.scene, "scene file")), 16);
   s.name = (*sw)["name"].value_or(fs::path(path).stem().string());
   s.figure = (*sw)["figure"].value_or(std::string());
-  if (!s.figure.empty() && s.figure != "pressure" && s.figure != "push" && s.figure != "angle")
-    throw SweepError(path + ": [sweep] figure = " + quote_toml(s.figure) + ": one of \"pressure\", \"push\", \"angle\"");
+  if (!s.figure.empty() && s.figure != "pressure" && s.figure != "push" && s.figure != "angle" && s.figure != "scraping")
+    throw SweepError(path + ": [sweep] figure = " + quote_toml(s.figure) +
+                     ": one of \"pressure\", \"push\", \"angle\", \"scraping\"");
   if (const toml::node* seeds = sw->get("seeds")) {
     const toml::array* a = seeds->as_array();
     if (!a || a->empty())

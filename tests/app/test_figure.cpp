@@ -144,6 +144,64 @@ TEST(Figure, EveryKindInEveryFormatIsAValidFile) {
   EXPECT_TRUE(fs::exists(d / "figure_push.png"));
 }
 
+// The scraping figure from a points.csv of fixed runs: per panel two quantities (heap and under;
+// the whole slider and its spatula), each drawn, with standard errors over the seeds as error bars:
+// a point of n seeds has an error bar 1/sqrt(n) of its standard deviation.
+TEST(Figure, ScrapingDrawsTwoQuantitiesPerPanelWithStandardErrors) {
+  const fs::path d = tmpdir("scraping");
+  {
+    std::ofstream o(d / "points.csv");
+    o << "point,slider_length_mm,front_angle_deg,n_ok,fraction_unstable,n_scraping";
+    const char* keys[] = {"efficiency", "under_share", "drag_over_heap_weight", "lift_over_heap_weight",
+                          "spatula_drag_over_heap_weight", "spatula_lift_over_heap_weight"};
+    for (const char* k : keys) o << ",scraping_" << k << "_mean,scraping_" << k << "_std";
+    o << "\n";
+    const double alphas[] = {10, 30, 60, 90};
+    for (int p = 0; p < 4; ++p) {
+      const double e = 0.4 + 0.1 * p;
+      o << p << ",12," << alphas[p] << ",4,0,4," << e << ",0.08," << 0.9 - e << ",0.08,0.9,0.1,0.7,0.1,0.8,0.1,0.6,0.1\n";
+    }
+  }
+  const fs::path f = d / "scraping.png";
+  const Result r = sh("figure " + d.string() + " --kind scraping --out " + f.string() + " --size 800x600");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const ss::Image img = ss::read_png(f.string());
+  size_t blue = 0, red = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const ss::Rgba c = img.at(x, y);
+      if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;  // heap, whole slider
+      if (c.r > 170 && c.g < 90 && c.b < 90) ++red;                       // under, spatula
+    }
+  EXPECT_GT(blue, 150u);
+  EXPECT_GT(red, 150u);
+  // the error bars are sd / sqrt(n_scraping): with 16 seeds instead of 4 they are half as long
+  std::string table = slurp(d / "points.csv");
+  for (size_t at = table.find(",4,0,4,"); at != std::string::npos; at = table.find(",4,0,4,", at))
+    table.replace(at, 7, ",4,0,16,");
+  std::ofstream(d / "points.csv") << table;
+  const fs::path f16 = d / "scraping16.png";
+  ASSERT_EQ(sh("figure " + d.string() + " --kind scraping --out " + f16.string() + " --size 800x600").code, 0);
+  EXPECT_NE(slurp(f16), slurp(f));
+  // a sweep of free runs has the columns, empty: refused, saying what the figure needs
+  {
+    const fs::path e = tmpdir("scraping_free");
+    std::ofstream o(e / "points.csv");
+    o << "point,slider_length_mm,front_angle_deg,n_ok,n_scraping,scraping_efficiency_mean,scraping_efficiency_std,"
+         "scraping_under_share_mean,scraping_under_share_std,scraping_drag_over_heap_weight_mean,"
+         "scraping_drag_over_heap_weight_std,scraping_lift_over_heap_weight_mean,scraping_lift_over_heap_weight_std,"
+         "scraping_spatula_drag_over_heap_weight_mean,scraping_spatula_drag_over_heap_weight_std,"
+         "scraping_spatula_lift_over_heap_weight_mean,scraping_spatula_lift_over_heap_weight_std\n"
+         "0,12,30,2,0,,,,,,,,,,,,\n1,12,60,2,0,,,,,,,,,,,,\n";
+    o.close();
+    const Result r2 = sh("figure " + e.string() + " --kind scraping");
+    EXPECT_EQ(r2.code, 2) << r2.out;
+    EXPECT_NE(r2.out.find("slider.mode = \"fixed\""), std::string::npos) << r2.out;
+    EXPECT_EQ(std::count(r2.out.begin(), r2.out.end(), '\n'), 1) << r2.out;
+    EXPECT_FALSE(fs::exists(e / "figure_scraping.png"));
+  }
+}
+
 // Two runs' slider_force_profile.csv (output.force_profile) as `run` writes them, one rotation-locked
 // and one free: the force profile figure (paper Fig. 7) from the run folders.
 void write_profile_run(const fs::path& dir, const std::string& mode, double scale) {
@@ -205,6 +263,8 @@ TEST(Figure, BadInputIsRefusedWithOneLine) {
       {"figure " + d.string() + " --kind push --device mem --out " + (d / "x.pdf").string(), "mem", 2},
       {"figure " + d.string() + " --kind push --out " + (d / "no" / "x.png").string(), "no", 4},
       {"figure " + d.string() + " --kind push --size 10x10", "--size", 2},
+      // a sweep of free runs has no scraping values
+      {"figure " + d.string() + " --kind scraping", "no column scraping_efficiency_mean", 2},
   };
   for (const auto& c : cases) {
     const Result r = sh(c.args);
@@ -231,7 +291,8 @@ TEST(Figure, BadInputIsRefusedWithOneLine) {
   }
   const Result k = sh("figure " + d.string() + " --kind fig7");
   EXPECT_EQ(k.code, 2) << k.out;
-  EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), force_profile (Fig. 7)"), std::string::npos)
+  EXPECT_NE(k.out.find("pressure (Fig. 5b), push (Fig. 4), angle (Fig. 6), scraping (Sec. III.C), force_profile (Fig. 7)"),
+            std::string::npos)
       << k.out;
   const Result devs = sh("figure --devices");
   EXPECT_EQ(devs.code, 0);

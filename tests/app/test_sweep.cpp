@@ -238,6 +238,11 @@ TEST(Sweep, RowsAndAggregatesAreCorrect) {
   const Result fig = sh("figure " + d.string());
   EXPECT_EQ(fig.code, 0) << fig.out;
   EXPECT_GT(fs::file_size(d / "figure_pressure.png"), 1000u);
+  // the scraping figure (against alpha, which this sweep does not vary) is refused
+  const Result scr = sh("figure " + d.string() + " --kind scraping");
+  EXPECT_EQ(scr.code, 2) << scr.out;
+  EXPECT_NE(scr.out.find("--kind pressure"), std::string::npos) << scr.out;
+  EXPECT_FALSE(fs::exists(d / "figure_scraping.png"));
 }
 
 TEST(Sweep, KilledHalfwayAndRestartedRunsOnlyWhatWasMissing) {
