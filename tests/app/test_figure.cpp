@@ -144,6 +144,16 @@ TEST(Figure, EveryKindInEveryFormatIsAValidFile) {
   EXPECT_TRUE(fs::exists(d / "figure_push.png"));
 }
 
+// Pixels of the first series' colour (blue) and of the second's (red).
+void count_series_pixels(const ss::Image& img, size_t& blue, size_t& red) {
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const ss::Rgba c = img.at(x, y);
+      if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;
+      if (c.r > 170 && c.g < 90 && c.b < 90) ++red;
+    }
+}
+
 // The scraping figure from a points.csv of fixed runs: per panel two quantities (heap and under;
 // the whole slider and its spatula), each drawn, with standard errors over the seeds as error bars:
 // a point of n seeds has an error bar 1/sqrt(n) of its standard deviation.
@@ -165,14 +175,8 @@ TEST(Figure, ScrapingDrawsTwoQuantitiesPerPanelWithStandardErrors) {
   const fs::path f = d / "scraping.png";
   const Result r = sh("figure " + d.string() + " --kind scraping --out " + f.string() + " --size 800x600");
   ASSERT_EQ(r.code, 0) << r.out;
-  const ss::Image img = ss::read_png(f.string());
-  size_t blue = 0, red = 0;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      const ss::Rgba c = img.at(x, y);
-      if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;  // heap, whole slider
-      if (c.r > 170 && c.g < 90 && c.b < 90) ++red;                       // under, spatula
-    }
+  size_t blue = 0, red = 0;  // heap and whole slider; under and spatula
+  count_series_pixels(ss::read_png(f.string()), blue, red);
   EXPECT_GT(blue, 150u);
   EXPECT_GT(red, 150u);
   // the error bars are sd / sqrt(n_scraping): with 16 seeds instead of 4 they are half as long
@@ -222,14 +226,8 @@ TEST(Figure, ForceProfileFromRunFolders) {
   const Result r = sh("figure " + (d / "locked").string() + " " + (d / "free" / "slider_force_profile.csv").string() +
                       " --kind force_profile --out " + f.string() + " --size 800x600");
   ASSERT_EQ(r.code, 0) << r.out;
-  const ss::Image img = ss::read_png(f.string());
   size_t blue = 0, red = 0;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      const ss::Rgba c = img.at(x, y);
-      if (c.b > 140 && c.r < 110 && c.g < 160 && c.b > c.r + 60) ++blue;  // the first series
-      if (c.r > 170 && c.g < 90 && c.b < 90) ++red;                       // the second
-    }
+  count_series_pixels(ss::read_png(f.string()), blue, red);
   EXPECT_GT(blue, 50u);
   EXPECT_GT(red, 50u);
   // a sweep's folder is not a run's; a profile without its columns is refused
