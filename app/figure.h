@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "physics/io/printable.h"
 #include "render/image.h"
 
 class plstream;
@@ -23,7 +24,8 @@ namespace ss::app {
 
 // Bad input (no such file, a missing column, an unknown kind): exit 2.
 struct FigureError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  // one line whatever the file held: control bytes quoted from it show as \xNN
+  explicit FigureError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 struct FigureOptions {

@@ -12,11 +12,14 @@
 #include <utility>
 #include <vector>
 
+#include "physics/io/printable.h"
+
 namespace ss::app {
 
 // A bad sweep file or manifest: one line naming the file (exit 2).
 struct SweepError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  // one line whatever the file held: control bytes quoted from it show as \xNN
+  explicit SweepError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 // One (point, seed): one `sandslider run`.

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "physics/io/printable.h"
 #include "physics/snapshot/snapshot.h"
 
 namespace ss {
@@ -38,7 +39,8 @@ constexpr uint32_t kRecordingFormatVersion = 1;
 
 // Every problem with a recording: the message names the file, and the frame where there is one.
 struct RecordingError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  // one line whatever the file held: control bytes quoted from it show as \xNN
+  explicit RecordingError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 // What the record header of a frame says (read without decompressing the frame).

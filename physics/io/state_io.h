@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "physics/io/printable.h"
 #include "physics/io/hash.h"
 #include "physics/laws/history_record.h"  // DiskHistory, put_history, get_history
 
@@ -29,7 +30,8 @@ class World;
 constexpr uint32_t kStateFormatVersion = 2;
 
 struct StateFileError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  // one line whatever the file held: control bytes quoted from it show as \xNN
+  explicit StateFileError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 // A state file that could not be written (disk full, file too large, permissions): an output
 // error (exit 4), where a StateFileError on reading is bad input (exit 2).

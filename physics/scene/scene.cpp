@@ -6,6 +6,7 @@
 
 #include <toml++/toml.h>
 
+#include "physics/io/printable.h"
 #include "physics/scene/layer_names.h"
 #include "physics/io/file_read.h"
 #include "physics/laws/contact_law.h"
@@ -33,10 +34,11 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Small text helpers.
 
+// A message in one line: line breaks become spaces, any other control byte shows as \xNN.
 std::string one_line(std::string s) {
   for (char& c : s)
     if (c == '\n' || c == '\r') c = ' ';
-  return s;
+  return printable(s);
 }
 
 // "grains.diameter_mm" -> "[grains] diameter_mm"; a key without a section is shown as it is.
