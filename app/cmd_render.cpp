@@ -24,7 +24,6 @@
 #include "render/layer.h"
 #include "render/renderer.h"
 #include "render/video.h"
-#include "physics/scene/layer_names.h"
 
 namespace fs = std::filesystem;
 
@@ -192,25 +191,12 @@ void run_render(const RenderArgs& a) {
                         " leaves too little room for the traces (give --size of at least 400x300)");
   opt.width = W;
   opt.height = scene_h;
-  auto nonneg = [](const char* option, const std::string& v, double scale, double& to) {
-    if (v.empty()) return;
-    char* end = nullptr;
-    const double d = std::strtod(v.c_str(), &end);
-    if (end == v.c_str() || *end != '\0' || !(d >= 0) || d > 1e6)
-      fail(kUsage, std::string(option) + " " + v + ": expected a number within [0, 1e6]");
-    to = d * scale;
-  };
-  nonneg("--force-scale-N-per-px", a.force_scale_N_per_px, 1.0, opt.force_scale_N_per_px);
-  nonneg("--force-threshold-N", a.force_threshold_N, 1.0, opt.force_threshold_N);
-  nonneg("--speed-max-mm-s", a.speed_max_mm_s, 1e-3, opt.speed_max_m_s);
-  if (!a.colour_map.empty()) {
-    bool known = false;
-    std::string names;
-    for (const auto& n : kSpeedColourMaps) known |= n == a.colour_map, names += (names.empty() ? "" : ", ") + std::string(n);
-    if (!known) fail(kUsage, "--colour-map " + a.colour_map + ": one of " + names);
-    opt.colour_map = a.colour_map;
-  }
   try {
+    if (!a.force_scale_N_per_px.empty())
+      opt.force_scale_N_per_px = parse_nonnegative(a.force_scale_N_per_px, "--force-scale-N-per-px");
+    if (!a.force_threshold_N.empty()) opt.force_threshold_N = parse_nonnegative(a.force_threshold_N, "--force-threshold-N");
+    if (!a.speed_max_mm_s.empty()) opt.speed_max_m_s = 1e-3 * parse_nonnegative(a.speed_max_mm_s, "--speed-max-mm-s");
+    if (!a.colour_map.empty()) opt.colour_map = parse_colour_map(a.colour_map);
     if (!a.camera.empty()) opt.camera = parse_camera(a.camera, W, scene_h);
     opt.validate();
   } catch (const std::invalid_argument& e) {

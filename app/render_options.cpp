@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "physics/io/printable.h"
+#include "physics/scene/layer_names.h"
 
 namespace ss::app {
 
@@ -121,6 +122,22 @@ double parse_positive_mm(const std::string& s, const std::string& option, double
   return v[0];
 }
 
+double parse_nonnegative(const std::string& s, const std::string& option) {
+  double d = 0;
+  if (!to_double(s, d) || !(d >= 0) || d > 1e6)
+    throw std::invalid_argument(option + " " + printable(s) + ": expected a number within [0, 1e6]");
+  return d;
+}
+
+std::string parse_colour_map(const std::string& s) {
+  std::string names;
+  for (const auto& n : kSpeedColourMaps) {
+    if (n == s) return s;
+    names += (names.empty() ? "" : ", ") + std::string(n);
+  }
+  throw std::invalid_argument("--colour-map " + printable(s) + ": one of " + names);
+}
+
 Camera parse_camera(const std::string& s, int width_px, int height_px) {
   const std::string usage =
       " (expected follow:WIDTH_mm[,DX_mm[,DY_mm]], fit[:DX_mm[,DY_mm]] or fixed:X0,X1,Y0,Y1_mm, e.g. follow:40, "
@@ -182,10 +199,7 @@ RenderOptions scene_render_options(const Scene& s) {
 void FirstFrameChoices::before(const FrameSnapshot& f, RenderOptions& o) {
   if (camera_done_) return;
   camera_done_ = true;
-  if (o.camera.mode != Camera::Mode::fit) return;
-  const double dy = o.camera.follow_dy_m;
-  o.camera = fitted_camera(f, o.camera.follow_dx_m, o.width, o.height);
-  o.camera.follow_dy_m = dy;
+  if (o.camera.mode == Camera::Mode::fit) o.camera = fitted_camera(f, o.camera, o.width, o.height);
 }
 
 void FirstFrameChoices::after(const FrameLayout& l, RenderOptions& o) {

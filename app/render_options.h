@@ -57,4 +57,11 @@ void scene_flow_options(const Scene& s, RenderOptions& o);
 // A length in mm given to `option`, > 0 and at most max_mm, in metres.
 double parse_positive_mm(const std::string& s, const std::string& option, double max_mm = 1e3);
 
+// A number given to `option` within [0, 1e6] (--force-scale-N-per-px, --force-threshold-N,
+// --speed-max-mm-s), in the option's own unit.
+double parse_nonnegative(const std::string& s, const std::string& option);
+
+// --colour-map: one of the speed layer's sequential maps (kSpeedColourMaps).
+std::string parse_colour_map(const std::string& s);
+
 }  // namespace ss::app

@@ -16,7 +16,7 @@
 
 namespace ss {
 
-Camera fitted_camera(const FrameSnapshot& s, double dx_m, int width_px, int height_px) {
+Camera fitted_camera(const FrameSnapshot& s, const Camera& asked, int width_px, int height_px) {
   const double d = s.mean_diameter_m > 0 ? s.mean_diameter_m : 0.5e-3;
   const size_t n = s.grain_count();
   double ymin = 1e300, ytop = -1e300, xlo = 1e300, xhi = -1e300;
@@ -34,7 +34,8 @@ Camera fitted_camera(const FrameSnapshot& s, double dx_m, int width_px, int heig
   if (ymin > ytop) ymin = 0, ytop = 20 * d;  // an empty snapshot: any sensible box
   const double lo = ymin - 0.5 * d, hi = ytop + 3 * d;
   const double aspect = static_cast<double>(width_px) / std::max(1, height_px);
-  Camera c = Camera::follow(std::max((hi - lo) * aspect, 1.2 * length), dx_m);
+  Camera c = Camera::follow(std::max((hi - lo) * aspect, 1.2 * length), asked.follow_dx_m);
+  c.follow_dy_m = asked.follow_dy_m;
   const double view_h = c.width_m / aspect;
   c.follow_y0_m = lo - 0.5 * std::max(0.0, view_h - (hi - lo));
   return c;
@@ -549,11 +550,7 @@ void Renderer::render_into(Image& img, const FrameSnapshot& s, const RenderOptio
   const double d_mean = s.mean_diameter_m > 0 ? s.mean_diameter_m : 0.5e-3;
 
   // ---- camera
-  Camera cam = opt.camera;
-  if (cam.mode == Camera::Mode::fit) {
-    cam = fitted_camera(s, opt.camera.follow_dx_m, W, H);
-    cam.follow_dy_m = opt.camera.follow_dy_m;
-  }
+  const Camera cam = opt.camera.mode == Camera::Mode::fit ? fitted_camera(s, opt.camera, W, H) : opt.camera;
   FrameLayout L;
   L.view_width_m = cam.width_m;
   L.view_height_m = cam.width_m * H / W;

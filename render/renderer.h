@@ -46,13 +46,14 @@ struct Camera {
   }
 };
 
-// A camera that follows the slider (+ dx_m) and is fitted, on this frame, to the bed and the slider:
+// The camera `asked` (a fit camera: its follow_dx_m and follow_dy_m are kept) made a follow camera
+// fitted, on this frame, to the bed and the slider:
 // the bottom edge half a grain below the lowest grain, the top three grains above the highest point
 // of the slider and of the grains within a slider length of it, and the width from the image's
 // aspect ratio, but at least 1.2 slider lengths (the whole slider in view), the box centred
 // vertically when that width leaves room. Kept for a whole video, it does not jitter with the
 // slider's motion.
-Camera fitted_camera(const FrameSnapshot& s, double dx_m, int width_px, int height_px);
+Camera fitted_camera(const FrameSnapshot& s, const Camera& asked, int width_px, int height_px);
 
 // The layer names, sorted (the layers and their order: render/layer.h, layer_table()). heap and
 // speed both recolour the grains; with both, heap grains are red and the others are coloured by
